@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Install dependencies if needed, build, and run the whole test suite through CTest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install_deps.sh
+scripts/build.sh
+cd build
+ctest --output-on-failure -j"${FGS_JOBS:-$(nproc)}" --timeout 600

@@ -1,0 +1,59 @@
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+#include "io/strict_toml.hpp"
+
+using fgs::core::InputError;
+using fgs::io::StrictDocument;
+
+namespace {
+std::string error_of(const std::string& text, void (*read)(const StrictDocument&)) {
+  try {
+    auto doc = StrictDocument::from_string(text, "d.toml");
+    read(doc);
+    doc.finish();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+void read_basic(const StrictDocument& doc) {
+  auto root = doc.root();
+  root.number("height_mm", {0.0, 100.0, true});
+  root.string_or("kind", "a", {"a", "b"});
+  if (auto t = root.table_opt("profile")) t->numbers("pore_mm", 1, 4, {0.0, 10.0});
+}
+}  // namespace
+
+TEST(StrictToml, AcceptsValidDocument) {
+  EXPECT_EQ(error_of("height_mm = 30\nkind = 'b'\n[profile]\npore_mm = [1, 2.5]\n", read_basic), "");
+}
+
+TEST(StrictToml, UnknownKeyIsNamedWithPath) {
+  EXPECT_EQ(error_of("height_mm = 30\n[profile]\npore_mm = [1]\ncolour = 3\n", read_basic),
+            "d.toml: key 'profile.colour' = 3: unknown key");
+}
+
+TEST(StrictToml, RangeTypeAndChoiceErrors) {
+  EXPECT_EQ(error_of("height_mm = -1\n", read_basic),
+            "d.toml: key 'height_mm' = -1: must be in (0, 100]");
+  EXPECT_EQ(error_of("height_mm = 'tall'\n", read_basic),
+            "d.toml: key 'height_mm' = \"tall\": must be a number");
+  EXPECT_EQ(error_of("height_mm = 3\nkind = 'c'\n", read_basic),
+            "d.toml: key 'kind' = \"c\": must be one of: a, b");
+  EXPECT_EQ(error_of("height_mm = 3\n[profile]\npore_mm = [1, 20]\n", read_basic),
+            "d.toml: key 'profile.pore_mm[1]' = 20: must be in [0, 10]");
+  EXPECT_EQ(error_of("kind = 'a'\n", read_basic),
+            "d.toml: key 'height_mm': is required (a number, must be in (0, 100])");
+}
+
+TEST(StrictToml, MalformedAndMissingFile) {
+  std::string msg = error_of("height_mm = = 3\n", read_basic);
+  EXPECT_NE(msg.find("d.toml: malformed TOML at line 1"), std::string::npos) << msg;
+  try {
+    StrictDocument::from_file("no/such/file.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "no/such/file.toml: file not found or not a regular file");
+  }
+}
