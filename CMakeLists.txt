@@ -23,15 +23,17 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 # fgs_module(<name> DEPS <targets...>): the library fgs_<name> from every .cpp in the current folder
 # (header-only while it has none), with src/ as include root and alias fgs::<name>.
 function(fgs_module name)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;INCLUDES" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(sources)
     add_library(fgs_${name} STATIC ${sources})
-    target_include_directories(fgs_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+    target_include_directories(fgs_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
+                               ${ARG_INCLUDES})
     target_link_libraries(fgs_${name} PUBLIC fgs_options ${ARG_DEPS})
   else()
     add_library(fgs_${name} INTERFACE)
-    target_include_directories(fgs_${name} INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+    target_include_directories(fgs_${name} INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
+                               ${ARG_INCLUDES})
     target_link_libraries(fgs_${name} INTERFACE fgs_options ${ARG_DEPS})
   endif()
   add_library(fgs::${name} ALIAS fgs_${name})
