@@ -1,0 +1,2 @@
+# The lattice agent-based regeneration model: cells, rules, stepping.
+fgs_module(abm DEPS fgs_core OpenMP::OpenMP_CXX)

@@ -1,0 +1,4 @@
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(sources)
+  fgs_add_test(test_defect SOURCES ${sources} LIBS fgs_defect)
+endif()
