@@ -1,0 +1,37 @@
+#pragma once
+/// Evaluating one design: porosity closure, the plated-defect model, day-0 stress, and the coupled
+/// FE + agent-based regeneration loop up to the fidelity's horizon.
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "evaluate/evaluation.hpp"
+
+namespace fgs::geometry {
+struct Design;
+}
+namespace fgs::defect {
+struct DefectSpec;
+}
+
+namespace fgs::evaluate {
+
+/// How expensive an evaluation is. Search calls the reduced horizon hundreds of times.
+struct Fidelity {
+  int horizon_days = 150;        ///< days simulated (0: day-0 stress only)
+  double fe_element_mm = 0.5;    ///< FE element edge [mm]; an integer multiple of lattice_mm
+  double lattice_mm = 0.1;       ///< ABM lattice spacing [mm]
+  int fe_update_every_days = 3;  ///< FE re-solved every N days ...
+  int first_fe_update_day = 6;   ///< ... from this day on; stimulus held in between
+  std::uint64_t seed = 1;        ///< ABM random seed
+};
+
+/// Progress callback: one human-readable line (day, ingrowth so far, time left).
+using ProgressFn = std::function<void(const std::string&)>;
+
+/// Evaluate `design` in `defect` at `fidelity`. Never throws for an infeasible design: returns
+/// feasible = false with the limiting rule.
+Evaluation evaluate_design(const geometry::Design& design, const defect::DefectSpec& defect,
+                           const Fidelity& fidelity, const ProgressFn& progress = {});
+
+}  // namespace fgs::evaluate
