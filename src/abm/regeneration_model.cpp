@@ -1,0 +1,549 @@
+#include "abm/regeneration_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace fgs::abm {
+
+namespace {
+
+using core::Label;
+
+constexpr std::uint16_t kExitShift = 6;
+constexpr std::uint16_t kSolidBit = 1u << 12;    // touches a fixed solid (bone, scaffold, plate, screw)
+constexpr std::uint16_t kSurfaceBit = 1u << 13;  // touches a solid or a differentiated cell (refreshed)
+constexpr std::uint16_t kExitMask = 0x3Fu << kExitShift;
+constexpr std::uint8_t kActed = 255;             // mark_: acted today (divided, born, differentiated)
+constexpr std::uint8_t kNoStimulus = 255;        // phenotype_: no stimulus yet
+
+// Phase ids for stream derivation.
+constexpr int kPhaseDifferentiation = 0;
+constexpr int kPhaseProliferation = 1;
+constexpr int kPhaseMigration = 2;  // + substep (at most 200 jumps a day)
+constexpr int kPhaseColourOrder = 250;
+
+bool cell_space(std::uint8_t label) {
+  return label == std::uint8_t(Label::kPore) || label == std::uint8_t(Label::kCallus) ||
+         label == std::uint8_t(Label::kMarrow);
+}
+bool fixed_solid(std::uint8_t label) {
+  return label == std::uint8_t(Label::kCortical) || label == std::uint8_t(Label::kScaffold) ||
+         label == std::uint8_t(Label::kPlate) || label == std::uint8_t(Label::kScrew);
+}
+
+// Moves the n randomly chosen entries of v to its front (partial Fisher-Yates).
+void choose_front(std::vector<std::uint32_t>& v, std::size_t n, core::Rng& rng) {
+  n = std::min(n, v.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = i + rng.below(std::uint32_t(v.size() - i));
+    std::swap(v[i], v[j]);
+  }
+}
+
+}  // namespace
+
+struct RegenerationModel::Scratch {
+  std::array<std::vector<std::uint32_t>, kNumCellTypes> by_type;
+  std::vector<std::uint32_t> list;
+};
+
+RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std::uint8_t> labels,
+                                     int fe_factor, const AbmOptions& options)
+    : lattice_(lattice), k_(fe_factor), options_(options), labels_(std::move(labels)) {
+  options_.validate();
+  if (lattice_.nx <= 0 || lattice_.ny <= 0 || lattice_.nz <= 0 || !(lattice_.h > 0))
+    throw std::invalid_argument("RegenerationModel: empty lattice or non-positive spacing");
+  if (labels_.size() != lattice_.size())
+    throw std::invalid_argument("RegenerationModel: labels size " + std::to_string(labels_.size()) +
+                                " != lattice size " + std::to_string(lattice_.size()));
+  if (k_ < 1 || lattice_.nx % k_ || lattice_.ny % k_ || lattice_.nz % k_)
+    throw std::invalid_argument("RegenerationModel: lattice dims must be multiples of fe_factor " +
+                                std::to_string(k_));
+  if (lattice_.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
+    throw std::invalid_argument("RegenerationModel: lattice over 2^32 sites");
+  jumps_per_day_ = options_.jumps_per_day(lattice_.h);
+  scaffold_sites_ = std::size_t(
+      std::count(labels_.begin(), labels_.end(), std::uint8_t(Label::kScaffold)));
+  if (jumps_per_day_ > 200) throw std::invalid_argument("RegenerationModel: over 200 jumps a day");
+  elements_ = lattice_.coarsened(k_);
+
+  const int nx = lattice_.nx, ny = lattice_.ny, nz = lattice_.nz;
+  const std::int64_t sx = 1, sy = nx, sz = std::int64_t(nx) * ny;
+  offset_ = {sx, -sx, sy, -sy, sz, -sz};
+  const std::size_t n = lattice_.size();
+  cell_.assign(n, 0);
+  age_.assign(n, 0);
+  mark_.assign(n, 0);
+  tissue_.assign(n, std::uint8_t(Tissue::kGranulation));
+  nbr_.assign(n, 0);
+
+  // Static neighbour bits of every cell-space site.
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < nz; ++k) {
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t s = lattice_.index(i, j, k);
+        if (!cell_space(labels_[s])) continue;
+        const int c[3] = {i, j, k};
+        const int dim[3] = {nx, ny, nz};
+        std::uint16_t bits = 0;
+        for (int d = 0; d < 6; ++d) {
+          const int axis = d / 2, step = (d % 2 == 0) ? 1 : -1;
+          const int q = c[axis] + step;
+          if (q < 0 || q >= dim[axis]) {
+            bits |= std::uint16_t(1u << (kExitShift + d));
+            continue;
+          }
+          const std::uint8_t l = labels_[std::size_t(std::int64_t(s) + offset_[d])];
+          if (cell_space(l)) bits |= std::uint16_t(1u << d);
+          else if (fixed_solid(l)) bits |= kSolidBit;
+          else if (l == std::uint8_t(Label::kVoid)) bits |= std::uint16_t(1u << (kExitShift + d));
+        }
+        nbr_[s] = bits;
+      }
+    }
+  }
+
+  // Cell-space sites grouped by element (sequential, so the order is fixed).
+  const std::size_t ne = elements_.size();
+  element_sites_.resize(ne);
+  for (int ek = 0; ek < elements_.nz; ++ek)
+    for (int ej = 0; ej < elements_.ny; ++ej)
+      for (int ei = 0; ei < elements_.nx; ++ei) {
+        const std::size_t e = elements_.index(ei, ej, ek);
+        element_sites_[e].begin = std::uint32_t(sites_.size());
+        for (int k = ek * k_; k < (ek + 1) * k_; ++k)
+          for (int j = ej * k_; j < (ej + 1) * k_; ++j)
+            for (int i = ei * k_; i < (ei + 1) * k_; ++i) {
+              const std::size_t s = lattice_.index(i, j, k);
+              if (cell_space(labels_[s])) sites_.push_back(std::uint32_t(s));
+            }
+        element_sites_[e].end = std::uint32_t(sites_.size());
+      }
+  sites_.shrink_to_fit();
+  phenotype_.assign(ne, kNoStimulus);
+
+  // Blocks of block_elements_^3 elements, 8 colours by block parity: two blocks of one colour are
+  // separated by a whole block (>= 2 sites), so their one-site halos never overlap.
+  block_elements_ = (k_ >= 2) ? 1 : 2;
+  const int b = block_elements_;
+  blocks_ = core::Grid3{(elements_.nx + b - 1) / b, (elements_.ny + b - 1) / b,
+                        (elements_.nz + b - 1) / b, elements_.h * b, elements_.origin};
+  block_elems_.resize(blocks_.size());
+  for (int bk = 0; bk < blocks_.nz; ++bk)
+    for (int bj = 0; bj < blocks_.ny; ++bj)
+      for (int bi = 0; bi < blocks_.nx; ++bi) {
+        const std::size_t bid = blocks_.index(bi, bj, bk);
+        block_elems_[bid].begin = std::uint32_t(block_elem_list_.size());
+        for (int ek = bk * b; ek < std::min((bk + 1) * b, elements_.nz); ++ek)
+          for (int ej = bj * b; ej < std::min((bj + 1) * b, elements_.ny); ++ej)
+            for (int ei = bi * b; ei < std::min((bi + 1) * b, elements_.nx); ++ei) {
+              const std::size_t e = elements_.index(ei, ej, ek);
+              if (element_sites_[e].end > element_sites_[e].begin)
+                block_elem_list_.push_back(std::uint32_t(e));
+            }
+        block_elems_[bid].end = std::uint32_t(block_elem_list_.size());
+        if (block_elems_[bid].end > block_elems_[bid].begin)
+          colour_blocks_[(bi & 1) | ((bj & 1) << 1) | ((bk & 1) << 2)].push_back(std::uint32_t(bid));
+      }
+}
+
+std::uint64_t RegenerationModel::stream_id(int day, int phase, std::uint64_t index) const {
+  return (std::uint64_t(std::uint32_t(day)) << 40) ^ (std::uint64_t(phase) << 32) ^ index;
+}
+
+double RegenerationModel::activity(int day) const {
+  return (options_.reduced_activity_after_days > 0 && day > options_.reduced_activity_after_days)
+             ? options_.reduced_activity_factor
+             : 1.0;
+}
+
+std::size_t RegenerationModel::events(double rate, std::size_t count, core::Rng& rng) const {
+  const double x = rate * double(count);
+  if (options_.rounding == EventRounding::kFloor) return std::size_t(std::floor(x + 1e-9));
+  const double f = std::floor(x);
+  return std::size_t(f) + ((rng.uniform() < x - f) ? 1 : 0);
+}
+
+bool RegenerationModel::touches_surface_now(std::size_t s) const {
+  const std::uint16_t bits = nbr_[s];
+  if (bits & kSolidBit) return true;
+  for (int d = 0; d < 6; ++d)
+    if ((bits & (1u << d)) && is_differentiated(Cell(cell_[std::size_t(std::int64_t(s) + offset_[d])])))
+      return true;
+  return false;
+}
+
+void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
+  if (site >= cell_.size() || !cell_space(labels_[site]))
+    throw std::invalid_argument("place_cell: site " + std::to_string(site) + " is not cell space");
+  cell_[site] = std::uint8_t(cell);
+  age_[site] = std::uint8_t(std::clamp(age_days, 0, 255));
+  mark_[site] = 0;
+  tissue_[site] = std::uint8_t(matrix_of(cell));
+}
+
+std::vector<BoneEnd> RegenerationModel::find_bone_ends() const {
+  const int nz = lattice_.nz;
+  const std::size_t layer = std::size_t(lattice_.nx) * lattice_.ny;
+  std::vector<std::uint8_t> has(nz, 0);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < nz; ++k) {
+    const auto* l = labels_.data() + std::size_t(k) * layer;
+    has[k] = std::any_of(l, l + layer, [](std::uint8_t v) { return v == std::uint8_t(Label::kCortical); });
+  }
+  std::vector<BoneEnd> ends;
+  for (int k = 0; k < nz; ++k) {
+    if (!has[k]) continue;
+    if (k + 1 < nz && !has[k + 1]) ends.push_back({k, -1});
+    if (k > 0 && !has[k - 1]) ends.push_back({k, +1});
+  }
+  return ends;
+}
+
+SeedSummary RegenerationModel::seed_initial_cells() {
+  SeedSummary summary;
+  summary.ends = find_bone_ends();
+  const int nx = lattice_.nx, ny = lattice_.ny, nz = lattice_.nz;
+  auto layer_has_bone = [&](int k) {
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (labels_[lattice_.index(i, j, k)] == std::uint8_t(Label::kCortical)) return true;
+    return false;
+  };
+  const int spacing = options_.seed_layer_spacing;
+  const int marrow_layers = int(std::floor(options_.marrow_seed_depth_mm / lattice_.h + 1e-9));
+  const int perio_layers = options_.periosteum_seed_length_mm > 0
+                               ? int(std::floor(options_.periosteum_seed_length_mm / lattice_.h + 1e-9))
+                               : nz;
+  const auto age = std::uint8_t(options_.initial_msc_age_days);
+  auto seed = [&](std::size_t s) {
+    if (cell_[s] != 0) return false;
+    cell_[s] = std::uint8_t(Cell::kMsc);
+    age_[s] = age;
+    mark_[s] = 0;
+    return true;
+  };
+  for (const BoneEnd& end : summary.ends) {
+    for (int o = 0; o < std::max(marrow_layers, perio_layers); o += spacing) {
+      const int k = end.layer + end.direction * o;
+      if (k < 0 || k >= nz || !layer_has_bone(k)) break;
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const std::size_t s = lattice_.index(i, j, k);
+          const std::uint8_t l = labels_[s];
+          if (l == std::uint8_t(Label::kMarrow) && options_.seed_marrow && o < marrow_layers) {
+            summary.marrow_cells += seed(s);
+          } else if (l == std::uint8_t(Label::kCallus) && options_.seed_periosteum && o < perio_layers) {
+            const int c[3] = {i, j, k};
+            const int dim[3] = {nx, ny, nz};
+            bool on_bone = false;
+            for (int d = 0; d < 6 && !on_bone; ++d) {
+              const int axis = d / 2, q = c[axis] + ((d % 2 == 0) ? 1 : -1);
+              if (q >= 0 && q < dim[axis])
+                on_bone = labels_[std::size_t(std::int64_t(s) + offset_[d])] ==
+                          std::uint8_t(Label::kCortical);
+            }
+            if (on_bone) summary.periosteal_cells += seed(s);
+          }
+        }
+    }
+  }
+  for (std::size_t s : sites_) tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
+  return summary;
+}
+
+template <class PerBlock>
+void RegenerationModel::for_each_block_coloured(int day, int phase, PerBlock&& per_block) {
+  // The colour order is drawn per day and phase, so no direction is favoured across block borders.
+  std::array<int, 8> order{0, 1, 2, 3, 4, 5, 6, 7};
+  core::Rng rng(options_.seed, stream_id(day, kPhaseColourOrder, std::uint64_t(phase)));
+  for (int i = 7; i > 0; --i) std::swap(order[i], order[rng.below(std::uint32_t(i + 1))]);
+#pragma omp parallel
+  {
+    Scratch scratch;
+    for (int c : order) {
+      const auto& list = colour_blocks_[c];
+      const std::int64_t n = std::int64_t(list.size());
+#pragma omp for schedule(dynamic, 16)
+      for (std::int64_t i = 0; i < n; ++i) per_block(list[std::size_t(i)], scratch);
+    }
+  }
+}
+
+void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch& sc) {
+  const std::uint8_t ph = phenotype_[e];
+  if (ph == kNoStimulus) return;
+  const auto p = Phenotype(ph);
+  core::Rng rng(options_.seed, stream_id(day, kPhaseDifferentiation, e));
+  auto& msc = sc.by_type[std::size_t(Cell::kMsc)];
+  if (options_.enable_differentiation && p != Phenotype::kResorption) {
+    msc.clear();
+    const auto min_age = std::uint8_t(options_.msc_min_age_days);
+    for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
+      const std::uint32_t s = sites_[i];
+      if (cell_[s] == std::uint8_t(Cell::kMsc) && age_[s] >= min_age &&
+          (!options_.differentiation_on_surfaces_only || touches_surface_now(s)))
+        msc.push_back(s);
+    }
+    const std::size_t n = events(options_.msc_differentiation * activity(day), msc.size(), rng);
+    choose_front(msc, n, rng);
+    const auto target = std::uint8_t(favoured_cell(p));
+    for (std::size_t i = 0; i < std::min(n, msc.size()); ++i) {
+      cell_[msc[i]] = target;
+      age_[msc[i]] = 0;
+      mark_[msc[i]] = kActed;
+    }
+  }
+  if (!options_.enable_apoptosis) return;
+  for (auto& v : sc.by_type) v.clear();
+  for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
+    const std::uint32_t s = sites_[i];
+    if (cell_[s] != 0 && mark_[s] != kActed) sc.by_type[cell_[s]].push_back(s);
+  }
+  for (int t = 1; t < kNumCellTypes; ++t) {
+    const Cell c = Cell(t);
+    double rate = 0;
+    bool dies = false;
+    switch (c) {
+      case Cell::kMsc: rate = options_.msc_apoptosis; dies = true; break;
+      case Cell::kFibroblast: rate = options_.fibroblast_apoptosis; break;
+      case Cell::kChondrocyte: rate = options_.chondrocyte_apoptosis; break;
+      default: rate = options_.osteoblast_apoptosis; break;
+    }
+    if (c != Cell::kMsc) {
+      if (p == Phenotype::kResorption) dies = true;
+      else if (favoured_cell(p) == c) dies = false;
+      else dies = !is_osteoblast(c) || options_.osteoblast_apoptosis_outside_bone_stimulus;
+    }
+    if (!dies) continue;
+    auto& v = sc.by_type[std::size_t(t)];
+    const std::size_t n = std::min(events(rate, v.size(), rng), v.size());
+    choose_front(v, n, rng);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_[v[i]] = 0;
+      age_[v[i]] = 0;
+      mark_[v[i]] = 0;
+    }
+  }
+}
+
+void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
+  const std::uint8_t ph = phenotype_[e];
+  core::Rng rng(options_.seed, stream_id(day, kPhaseProliferation, e));
+  for (auto& v : sc.by_type) v.clear();
+  for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
+    const std::uint32_t s = sites_[i];
+    if (cell_[s] != 0 && mark_[s] == 0) sc.by_type[cell_[s]].push_back(s);
+  }
+  const double act = activity(day);
+  for (int t = 1; t < kNumCellTypes; ++t) {
+    const Cell c = Cell(t);
+    double rate = 0;
+    switch (c) {
+      case Cell::kMsc: rate = options_.msc_proliferation; break;
+      case Cell::kFibroblast: rate = options_.fibroblast_proliferation; break;
+      case Cell::kChondrocyte: rate = options_.chondrocyte_proliferation; break;
+      default: rate = options_.osteoblast_proliferation; break;
+    }
+    // MSCs always proliferate; the others only where the stimulus favours their type.
+    if (c != Cell::kMsc && (ph == kNoStimulus || favoured_cell(Phenotype(ph)) != c)) continue;
+    auto& v = sc.by_type[std::size_t(t)];
+    const std::size_t n = std::min(events(rate * act, v.size(), rng), v.size());
+    choose_front(v, n, rng);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t s = v[i];
+      std::uint32_t free[6];
+      int nfree = 0;
+      const std::uint16_t bits = nbr_[s];
+      for (int d = 0; d < 6; ++d) {
+        if (!(bits & (1u << d))) continue;
+        const auto q = std::uint32_t(std::int64_t(s) + offset_[d]);
+        if (cell_[q] == 0) free[nfree++] = q;
+      }
+      if (nfree == 0) continue;  // no free neighbour, no division
+      const std::uint32_t q = free[nfree == 1 ? 0 : rng.below(std::uint32_t(nfree))];
+      cell_[q] = std::uint8_t(c);
+      age_[q] = 0;
+      mark_[q] = kActed;
+      mark_[s] = kActed;
+    }
+  }
+}
+
+void RegenerationModel::refresh_surface_bits() {
+  const std::int64_t ne = std::int64_t(element_sites_.size());
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t e = 0; e < ne; ++e)
+    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
+         ++i) {
+      const std::uint32_t s = sites_[i];
+      nbr_[s] = std::uint16_t((nbr_[s] & ~kSurfaceBit) | (touches_surface_now(s) ? kSurfaceBit : 0));
+    }
+}
+
+void RegenerationModel::migrate_block(std::uint32_t b, int day, int substep, Scratch& sc) {
+  auto& list = sc.list;
+  list.clear();
+  const auto want = std::uint8_t(substep);  // jumps already done today
+  for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x) {
+    const std::uint32_t e = block_elem_list_[x];
+    for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
+      const std::uint32_t s = sites_[i];
+      if (cell_[s] == std::uint8_t(Cell::kMsc) && mark_[s] == want) list.push_back(s);
+    }
+  }
+  if (list.empty()) return;
+  core::Rng rng(options_.seed, stream_id(day, kPhaseMigration + substep, b));
+  // Random order within the block, so that a scan direction gives no drift in crowded regions.
+  for (std::size_t i = list.size(); i > 1; --i) std::swap(list[i - 1], list[rng.below(std::uint32_t(i))]);
+  const bool guided = options_.surface_guided_migration;
+  const bool exits = options_.remove_cells_leaving_tissue;
+  const auto done = std::uint8_t(substep + 1);
+  for (const std::uint32_t s : list) {
+    std::uint32_t target[12];
+    int n = 0;
+    const std::uint16_t bits = nbr_[s];
+    for (int d = 0; d < 6; ++d) {
+      if (bits & (1u << d)) {
+        const auto q = std::uint32_t(std::int64_t(s) + offset_[d]);
+        if (cell_[q] == 0 && (!guided || (nbr_[q] & kSurfaceBit))) target[n++] = q;
+      } else if (exits && (bits & (1u << (kExitShift + d)))) {
+        target[n++] = std::numeric_limits<std::uint32_t>::max();  // leaves the tissue region
+      }
+    }
+    if (n == 0) {
+      mark_[s] = done;
+      continue;
+    }
+    const std::uint32_t q = target[n == 1 ? 0 : rng.below(std::uint32_t(n))];
+    const std::uint8_t a = age_[s];
+    cell_[s] = 0;
+    age_[s] = 0;
+    mark_[s] = 0;
+    if (q == std::numeric_limits<std::uint32_t>::max()) continue;  // removed
+    cell_[q] = std::uint8_t(Cell::kMsc);
+    age_[q] = a;
+    mark_[q] = done;
+  }
+}
+
+void RegenerationModel::end_of_day() {
+  // Material update (matrix follows the cell) and ageing; marks cleared for the next day.
+  const std::int64_t ne = std::int64_t(element_sites_.size());
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t e = 0; e < ne; ++e)
+    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
+         ++i) {
+      const std::uint32_t s = sites_[i];
+      const std::uint8_t c = cell_[s];
+      tissue_[s] = std::uint8_t(matrix_of(Cell(c)));
+      if (c != 0 && age_[s] < 255) ++age_[s];
+      mark_[s] = 0;
+    }
+}
+
+void RegenerationModel::step(int day, std::span<const float> stimulus_per_element) {
+  if (!stimulus_per_element.empty() && stimulus_per_element.size() != elements_.size())
+    throw std::invalid_argument("RegenerationModel::step: stimulus has " +
+                                std::to_string(stimulus_per_element.size()) + " values, expected " +
+                                std::to_string(elements_.size()));
+  if (day < 0) throw std::invalid_argument("RegenerationModel::step: negative day");
+  const std::size_t ne = elements_.size();
+  if (stimulus_per_element.empty()) {
+    std::fill(phenotype_.begin(), phenotype_.end(), kNoStimulus);
+  } else {
+    for (std::size_t e = 0; e < ne; ++e)
+      phenotype_[e] = std::uint8_t(phenotype_for(double(stimulus_per_element[e])));
+  }
+
+  // 1. Differentiation and apoptosis, after the initial granulation days.
+  if (day > options_.initial_granulation_days &&
+      (options_.enable_differentiation || options_.enable_apoptosis) && !stimulus_per_element.empty()) {
+    for_each_block_coloured(day, kPhaseDifferentiation, [&](std::uint32_t b, Scratch& sc) {
+      for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x)
+        differentiate_and_die(block_elem_list_[x], day, sc);
+    });
+  }
+  // 2. Proliferation into free face neighbours.
+  if (options_.enable_proliferation) {
+    for_each_block_coloured(day, kPhaseProliferation, [&](std::uint32_t b, Scratch& sc) {
+      for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x)
+        proliferate(block_elem_list_[x], day, sc);
+    });
+  }
+  // 3. MSC migration: jumps_per_day sub-steps of one jump each.
+  if (options_.enable_migration && jumps_per_day_ > 0) {
+    if (options_.surface_guided_migration) refresh_surface_bits();
+    for (int sub = 0; sub < jumps_per_day_; ++sub)
+      for_each_block_coloured(day, kPhaseMigration + sub, [&](std::uint32_t b, Scratch& sc) {
+        migrate_block(b, day, sub, sc);
+      });
+  }
+  // 4.-5. Material update and ageing.
+  end_of_day();
+}
+
+void RegenerationModel::element_tissue_fractions(std::vector<float>& fractions,
+                                                 std::vector<float>* cell_space_fraction) const {
+  const std::size_t ne = elements_.size();
+  fractions.assign(ne * kNumTissueTypes, 0.0f);
+  if (cell_space_fraction) cell_space_fraction->assign(ne, 0.0f);
+  const float per_site = 1.0f / float(k_ * k_ * k_);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t e = 0; e < std::int64_t(ne); ++e) {
+    const Span sp = element_sites_[std::size_t(e)];
+    const std::uint32_t n = sp.end - sp.begin;
+    if (n == 0) continue;
+    std::array<std::uint32_t, kNumTissueTypes> c{};
+    for (std::uint32_t i = sp.begin; i < sp.end; ++i) ++c[tissue_[sites_[i]]];
+    for (int t = 0; t < kNumTissueTypes; ++t)
+      fractions[std::size_t(e) * kNumTissueTypes + t] = float(c[t]) / float(n);
+    if (cell_space_fraction) (*cell_space_fraction)[std::size_t(e)] = float(n) * per_site;
+  }
+}
+
+std::array<std::size_t, kNumCellTypes> RegenerationModel::cell_counts() const {
+  return metrics().cell_counts;
+}
+
+Metrics RegenerationModel::metrics() const {
+  Metrics m;
+  std::array<std::size_t, kNumTissueTypes> pore_tissue{};
+  const std::size_t n = sites_.size();
+#pragma omp parallel
+  {
+    std::array<std::size_t, kNumCellTypes> cells{};
+    std::array<std::size_t, kNumTissueTypes> tis{};
+    std::size_t pores = 0;
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < std::int64_t(n); ++i) {
+      const std::uint32_t s = sites_[std::size_t(i)];
+      ++cells[cell_[s]];
+      if (labels_[s] == std::uint8_t(Label::kPore)) {
+        ++pores;
+        ++tis[tissue_[s]];
+      }
+    }
+#pragma omp critical
+    {
+      for (int t = 0; t < kNumCellTypes; ++t) m.cell_counts[t] += cells[t];
+      for (int t = 0; t < kNumTissueTypes; ++t) pore_tissue[t] += tis[t];
+      m.pore_sites += pores;
+    }
+  }
+  m.cell_counts[0] = 0;  // empty sites are not cells
+  m.scaffold_sites = scaffold_sites_;
+  if (m.pore_sites > 0) {
+    const double inv = 1.0 / double(m.pore_sites);
+    m.ingrowth = double(pore_tissue[std::size_t(Tissue::kMatureBone)]) * inv;
+    m.immature_fraction = double(pore_tissue[std::size_t(Tissue::kImmatureBone)]) * inv;
+    for (int t = 0; t < kNumTissueTypes; ++t) m.scaffold_tissue_fractions[t] = double(pore_tissue[t]) * inv;
+  }
+  return m;
+}
+
+}  // namespace fgs::abm

@@ -1,0 +1,149 @@
+#pragma once
+/// The lattice agent-based bone-regeneration model (mechanobiology.md section 2): one cell per
+/// lattice site, daily rules driven by a per-FE-element stimulus.
+///
+/// Grids: the lattice (spacing h, typically 0.1 mm) holds nx*ny*nz sites, x fastest. The FE element
+/// grid is lattice.coarsened(k): element (I,J,K) holds sites (kI..kI+k-1, ...), k^3 of them. The bone
+/// axis is z.
+///
+/// Sites: labels kPore, kCallus and kMarrow are cell space (cells live, move and divide there);
+/// kCortical, kScaffold, kPlate and kScrew are fixed solids (surfaces for guided migration); kVoid is
+/// outside the tissue region.
+///
+/// Determinism: every random decision comes from a core::Rng stream whose id is derived from
+/// (day, phase, block); blocks (k >= 2: one element; k = 1: 2x2x2 elements) are processed in eight
+/// colours so that two blocks processed at once never touch the same site. Results depend on the seed
+/// only, never on the thread count.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "abm/options.hpp"
+#include "abm/rules.hpp"
+#include "core/grid.hpp"
+#include "core/rng.hpp"
+
+namespace fgs::abm {
+
+/// One bone end found from the labels: the cortical z-layer facing the defect gap.
+struct BoneEnd {
+  int layer = 0;      ///< z index of the last cortical layer before the gap
+  int direction = 0;  ///< +1: the bone segment continues towards larger z; -1: towards smaller z
+};
+
+/// Counts of the seeding.
+struct SeedSummary {
+  std::vector<BoneEnd> ends;         ///< bone ends found (usually 2)
+  std::size_t marrow_cells = 0;      ///< MSCs placed in marrow
+  std::size_t periosteal_cells = 0;  ///< MSCs placed in the periosteal ring
+};
+
+/// Metrics of the current state (after the last material update).
+struct Metrics {
+  std::array<std::size_t, kNumCellTypes> cell_counts{};  ///< cells of each type, indexed by Cell
+  std::size_t pore_sites = 0;      ///< scaffold region minus scaffold: kPore sites
+  std::size_t scaffold_sites = 0;  ///< kScaffold sites
+  double ingrowth = 0;             ///< mature-bone kPore sites / pore_sites, in [0, 1]
+  double immature_fraction = 0;    ///< immature-bone kPore sites / pore_sites
+  /// Tissue fractions over the kPore sites, indexed by Tissue (sum 1).
+  std::array<double, kNumTissueTypes> scaffold_tissue_fractions{};
+};
+
+class RegenerationModel {
+ public:
+  /// lattice: the site grid [mm]; labels: lattice.size() core::Label values; fe_factor k >= 1 with
+  /// nx, ny, nz multiples of k. Validates the options and the shapes (throws core::InputError for
+  /// options, std::invalid_argument for shapes). No cells are placed.
+  RegenerationModel(const core::Grid3& lattice, std::vector<std::uint8_t> labels, int fe_factor,
+                    const AbmOptions& options = {});
+
+  /// Places the initial MSCs: in the marrow on every seed_layer_spacing-th layer within
+  /// marrow_seed_depth_mm of each bone end, and on the periosteal ring (kCallus sites face-touching
+  /// kCortical, in z-layers that hold bone) on every seed_layer_spacing-th layer from each end.
+  /// Bone ends are the cortical z-layers next to a z-layer without cortical bone.
+  SeedSummary seed_initial_cells();
+
+  /// One day, in the published order: differentiation and apoptosis (only when day >
+  /// initial_granulation_days), proliferation, migration, material update, ageing.
+  /// stimulus_per_element: S for each FE element (element_grid().size() values, x fastest), or empty
+  /// before the first FE solve (then only MSCs act: they proliferate and migrate).
+  void step(int day, std::span<const float> stimulus_per_element);
+
+  /// Places one cell (tests and restarts); the site must be cell space. Age in days.
+  void place_cell(std::size_t site, Cell cell, int age_days = 0);
+
+  const core::Grid3& lattice() const { return lattice_; }
+  const core::Grid3& element_grid() const { return elements_; }
+  int fe_factor() const { return k_; }
+  const AbmOptions& options() const { return options_; }
+  /// Random-walk jumps an MSC makes a day on this lattice.
+  int jumps_per_day() const { return jumps_per_day_; }
+
+  /// Per site (lattice.size()): the Cell values.
+  const std::vector<std::uint8_t>& cells() const { return cell_; }
+  /// Per site: cell ages [days], saturating at 255.
+  const std::vector<std::uint8_t>& ages() const { return age_; }
+  /// Per site: the Tissue values as of the last material update (granulation on sites that are not
+  /// cell space; only cell-space sites are meaningful). For the evaluator's rule of mixtures.
+  const std::vector<std::uint8_t>& tissue() const { return tissue_; }
+  /// Per site: the labels given at construction.
+  const std::vector<std::uint8_t>& labels() const { return labels_; }
+
+  /// Per element, the fraction of its cell-space sites holding each tissue: shape
+  /// element_grid().size() x kNumTissueTypes (tissue fastest); all zero for elements without cell
+  /// space. cell_space_fraction (optional, element_grid().size()): cell-space sites / k^3.
+  void element_tissue_fractions(std::vector<float>& fractions,
+                                std::vector<float>* cell_space_fraction = nullptr) const;
+
+  /// Cells of each type over the whole lattice, indexed by Cell.
+  std::array<std::size_t, kNumCellTypes> cell_counts() const;
+  /// Ingrowth, immature fraction, tissue fractions in the scaffold region and cell counts.
+  Metrics metrics() const;
+  /// The bone ends found from the labels.
+  std::vector<BoneEnd> find_bone_ends() const;
+
+ private:
+  struct Span {
+    std::uint32_t begin, end;
+  };
+  struct Scratch;
+  template <class PerBlock>
+  void for_each_block_coloured(int day, int phase, PerBlock&& per_block);
+  void differentiate_and_die(std::uint32_t element, int day, Scratch& scratch);
+  void proliferate(std::uint32_t element, int day, Scratch& scratch);
+  void migrate_block(std::uint32_t block, int day, int substep, Scratch& scratch);
+  bool touches_surface_now(std::size_t site) const;
+  void refresh_surface_bits();
+  void end_of_day();
+  double activity(int day) const;
+  std::size_t events(double rate, std::size_t count, core::Rng& rng) const;
+  std::uint64_t stream_id(int day, int phase, std::uint64_t index) const;
+
+  core::Grid3 lattice_;
+  core::Grid3 elements_;
+  int k_ = 1;
+  AbmOptions options_;
+  int jumps_per_day_ = 0;
+  std::array<std::int64_t, 6> offset_{};
+
+  std::vector<std::uint8_t> labels_;
+  std::size_t scaffold_sites_ = 0;
+  std::vector<std::uint8_t> cell_;
+  std::vector<std::uint8_t> age_;
+  std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1..jumps migration jumps done, 255 acted
+  std::vector<std::uint8_t> tissue_;
+  std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 solid, 13 surface now
+
+  std::vector<Span> element_sites_;       ///< per element: range in sites_
+  std::vector<std::uint32_t> sites_;      ///< cell-space site indices grouped by element
+  std::vector<std::uint8_t> phenotype_;   ///< per element, this day's Phenotype (255: no stimulus)
+  int block_elements_ = 1;                ///< block edge in elements
+  core::Grid3 blocks_;                    ///< block grid (element grid coarsened by block_elements_)
+  std::array<std::vector<std::uint32_t>, 8> colour_blocks_;  ///< active blocks of each colour
+  std::vector<Span> block_elems_;                             ///< per block: range in block_elem_list_
+  std::vector<std::uint32_t> block_elem_list_;                ///< active elements grouped by block
+};
+
+}  // namespace fgs::abm
