@@ -1,0 +1,314 @@
+#include "porosity/closure.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "geometry/local_model.hpp"
+
+namespace fgs::porosity {
+
+using namespace fgs::geometry;
+
+namespace {
+
+/// Composite 4-point Gauss-Legendre nodes and weights on [a, b].
+void gauss(double a, double b, int panels, std::vector<double>& x, std::vector<double>& w) {
+  static const double xi[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                               0.8611363115940526};
+  static const double wi[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                               0.3478548451374538};
+  x.clear();
+  w.clear();
+  const double h = (b - a) / panels;
+  for (int p = 0; p < panels; ++p) {
+    const double c = a + (p + 0.5) * h;
+    for (int q = 0; q < 4; ++q) {
+      x.push_back(c + 0.5 * h * xi[q]);
+      w.push_back(0.5 * h * wi[q]);
+    }
+  }
+}
+
+/// Quadrature over the envelope: r nodes weighted by 2 pi r dr / area, z nodes weighted by dz / H.
+struct Quadrature {
+  std::vector<double> r, wr, z, wz;
+  bool depends_r = false, depends_z = false;
+  Quadrature(const Design& d, int panels) {
+    const double R = 0.5 * d.envelope.diameter_mm, Ri = 0.5 * d.envelope.inner_diameter_mm;
+    const double H = d.envelope.height_mm;
+    const auto fam = d.profile.family;
+    depends_r = fam == ProfileFamily::kRadial || fam == ProfileFamily::kAxialRadial;
+    depends_z = fam == ProfileFamily::kAxial || fam == ProfileFamily::kAxialRadial;
+    const int pr = depends_r ? panels : 1, pz = depends_z ? panels : 1;
+    gauss(Ri, R, pr, r, wr);
+    const double area = M_PI * (R * R - Ri * Ri);
+    for (std::size_t i = 0; i < r.size(); ++i) wr[i] *= 2.0 * M_PI * r[i] / area;
+    gauss(0.0, H, pz, z, wz);
+    for (double& v : wz) v /= H;
+  }
+};
+
+template <class T>
+T porosity_of(const Design& d, const Params<T>& p, const Quadrature& q, double tpf, double tsf) {
+  T solid = T(0.0);
+  for (std::size_t i = 0; i < q.r.size(); ++i) {
+    T row = T(0.0);
+    for (std::size_t k = 0; k < q.z.size(); ++k)
+      row += q.wz[k] * local_state(d, p, q.r[i], q.z[k], tpf, tsf).solid_fraction;
+    solid += q.wr[i] * row;
+  }
+  return 1.0 - solid;
+}
+
+struct PorosityResidual {
+  const Design* design;
+  const Quadrature* quad;
+  double target;
+  template <class T>
+  bool operator()(const T* x, T* residual) const {
+    Params<T> p = params_of<T>(*design);
+    closure_slot(*design, p) = x[0];
+    // The TPMS pore / strut fractions only set cell and strut sizes, not the solid fraction.
+    residual[0] = porosity_of(*design, p, *quad, 1.0, 1.0) - target;
+    return true;
+  }
+};
+
+double get_slot(const Design& d) {
+  Params<double> p = params_of<double>(d);
+  return closure_slot(d, p);
+}
+
+void set_slot(Design& d, double v) {
+  switch (d.closure.variable) {
+    case ClosureVariable::kCellSize: d.lattice.cell_mm = v; break;
+    case ClosureVariable::kStrutRatio: d.lattice.strut_ratio = v; break;
+    case ClosureVariable::kLevel: d.lattice.level = v; break;
+    case ClosureVariable::kPoreScale: d.profile.scale = v; break;
+    case ClosureVariable::kPoreStart:
+      (d.profile.family == ProfileFamily::kRadial ? d.profile.radial : d.profile.axial).start = v;
+      break;
+    case ClosureVariable::kPoreEnd:
+      (d.profile.family == ProfileFamily::kRadial ? d.profile.radial : d.profile.axial).end = v;
+      break;
+  }
+}
+
+/// Smallest pore and strut over the envelope at closure value v (sampled, ends included).
+struct Limits {
+  double min_pore, min_strut, max_pore;
+};
+Limits limits_at(const Design& base, double v) {
+  Design d = base;
+  set_slot(d, v);
+  double tpf = 1.0, tsf = 1.0;
+  const bool tpms_cell = d.lattice.grading == Grading::kCell &&
+                         (d.lattice.type == LatticeType::kGyroid || d.lattice.type == LatticeType::kSchwarzP);
+  if (tpms_cell) {
+    tpf = pore_fraction(d.lattice.type, d.lattice.level);
+    tsf = strut_fraction(d.lattice.type, d.lattice.level);
+  }
+  const Params<double> p = params_of<double>(d);
+  const double R = 0.5 * d.envelope.diameter_mm, Ri = 0.5 * d.envelope.inner_diameter_mm;
+  const double H = d.envelope.height_mm;
+  Limits l{1e300, 1e300, -1e300};
+  const int n = 65;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) {
+      const auto st = local_state(d, p, Ri + (R - Ri) * a / (n - 1), H * b / (n - 1), tpf, tsf);
+      l.min_pore = std::min(l.min_pore, st.pore_mm);
+      l.max_pore = std::max(l.max_pore, st.pore_mm);
+      l.min_strut = std::min(l.min_strut, st.strut_mm);
+    }
+  return l;
+}
+
+/// Topological range of the closure variable (where the lattice exists at all).
+std::pair<double, double> topological_range(const Design& d) {
+  const double eps = 1e-9;
+  switch (d.closure.variable) {
+    case ClosureVariable::kCellSize: {
+      const double pmax = limits_at(d, d.lattice.cell_mm).max_pore;
+      return {pmax * (1.0 + 1e-6), std::max(50.0 * pmax, 1.0)};
+    }
+    case ClosureVariable::kStrutRatio: return {1e-4, 0.999};
+    case ClosureVariable::kLevel:
+      return d.lattice.type == LatticeType::kGyroid ? std::pair{-1.15, 1.15} : std::pair{-0.95, 0.95};
+    case ClosureVariable::kPoreScale:
+    case ClosureVariable::kPoreStart:
+    case ClosureVariable::kPoreEnd: {
+      // Pore sizes grow monotonically with the variable; the lattice exists while pore < cell.
+      double lo = 1e-6, hi = 100.0 * d.lattice.cell_mm;
+      for (int it = 0; it < 80; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (limits_at(d, mid).max_pore < d.lattice.cell_mm) lo = mid;
+        else hi = mid;
+      }
+      return {1e-6, lo * (1.0 - eps)};
+    }
+  }
+  return {0.0, 1.0};
+}
+
+std::string fmt(double v) {
+  std::ostringstream out;
+  out.precision(6);
+  out << v;
+  return out.str();
+}
+
+}  // namespace
+
+double model_porosity(const Design& design, const ClosureOptions& options) {
+  const Quadrature q(design, options.panels);
+  return porosity_of(design, params_of<double>(design), q, 1.0, 1.0);
+}
+
+ClosureResult close(const Design& design, const ClosureOptions& options) {
+  if (options.panels < 8) throw std::invalid_argument("ClosureOptions.panels must be >= 8");
+  if (!(options.tolerance > 0.0)) throw std::invalid_argument("ClosureOptions.tolerance must be > 0");
+  if (options.max_iterations < 1) throw std::invalid_argument("ClosureOptions.max_iterations must be >= 1");
+  if (options.bound_samples < 4) throw std::invalid_argument("ClosureOptions.bound_samples must be >= 4");
+  if (auto v = validate(design); !v.ok())
+    throw std::invalid_argument("invalid design: " + v.key + " = " + v.value + ": " + v.rule);
+
+  ClosureResult res;
+  res.design = design;
+  res.target_porosity = design.closure.target_porosity;
+  res.initial_value = get_slot(design);
+  const double pmin = design.closure.min_pore_mm, smin = design.closure.min_strut_mm;
+  const Quadrature quad(design, options.panels);
+  auto porosity_at = [&](double v) {
+    Design d = design;
+    set_slot(d, v);
+    return porosity_of(d, params_of<double>(d), quad, 1.0, 1.0);
+  };
+
+  // 1. Feasible interval of the variable: sample the topological range, refine the ends by bisection.
+  const auto [a, b] = topological_range(design);
+  auto feasible = [&](double v, bool* pore_ok, bool* strut_ok) {
+    const Limits l = limits_at(design, v);
+    *pore_ok = l.min_pore >= pmin;
+    *strut_ok = l.min_strut >= smin && l.min_strut > 0.0;
+    return *pore_ok && *strut_ok;
+  };
+  const int n = options.bound_samples;
+  int first = -1, last = -1;
+  bool any_pore = false, any_strut = false;
+  std::vector<double> xs(n);
+  for (int i = 0; i < n; ++i) {
+    xs[i] = a + (b - a) * i / (n - 1);
+    bool po, so;
+    if (feasible(xs[i], &po, &so)) {
+      if (first < 0) first = i;
+      last = i;
+    }
+    any_pore |= po;
+    any_strut |= so;
+  }
+  const char* var = to_string(design.closure.variable);
+  if (first < 0) {
+    res.status = core::SolveStatus::kInfeasible;
+    if (!any_pore) {
+      res.infeasible_key = "closure.min_pore_mm";
+      res.infeasible_rule = "no value of " + std::string(var) + " gives pores >= " + fmt(pmin) + " mm";
+    } else if (!any_strut) {
+      res.infeasible_key = "closure.min_strut_mm";
+      res.infeasible_rule = "no value of " + std::string(var) + " gives struts >= " + fmt(smin) + " mm";
+    } else {
+      res.infeasible_key = "closure.min_pore_mm";
+      res.infeasible_rule = "pores >= " + fmt(pmin) + " mm and struts >= " + fmt(smin) +
+                            " mm cannot hold together for any " + var;
+    }
+    res.value = res.initial_value;
+    res.model_porosity = porosity_at(res.value);
+    return res;
+  }
+  auto refine = [&](double in, double out) {  // in feasible, out infeasible
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (in + out);
+      bool po, so;
+      if (feasible(mid, &po, &so)) in = mid;
+      else out = mid;
+    }
+    return in;
+  };
+  double lo = first > 0 ? refine(xs[first], xs[first - 1]) : xs[first];
+  double hi = last < n - 1 ? refine(xs[last], xs[last + 1]) : xs[last];
+  res.lower_bound = lo;
+  res.upper_bound = hi;
+
+  // Which rule binds at each end of the interval (a step outside it).
+  auto rule_at = [&](double v_outside, bool at_low_end, std::string* key, std::string* rule) {
+    bool po, so;
+    feasible(v_outside, &po, &so);
+    const double p_edge = porosity_at(at_low_end ? lo : hi);
+    const std::string bound = std::string(var) + " = " + fmt(at_low_end ? lo : hi);
+    if (!so) {
+      *key = "closure.min_strut_mm";
+      *rule = "struts >= " + fmt(smin) + " mm limit the porosity to " + fmt(p_edge) + " at " + bound;
+    } else if (!po) {
+      *key = "closure.min_pore_mm";
+      *rule = "pores >= " + fmt(pmin) + " mm limit the porosity to " + fmt(p_edge) + " at " + bound;
+    } else {
+      *key = "closure.variable";
+      *rule = std::string("the lattice ceases to exist beyond ") + bound + " (porosity " + fmt(p_edge) + ")";
+    }
+  };
+
+  // 2. Reachability: the porosity is monotone in the variable.
+  const double p_lo = porosity_at(lo), p_hi = porosity_at(hi);
+  const double target = res.target_porosity;
+  const double pmin_reach = std::min(p_lo, p_hi), pmax_reach = std::max(p_lo, p_hi);
+  if (target < pmin_reach - options.tolerance || target > pmax_reach + options.tolerance) {
+    const bool need_low_end = (target < pmin_reach) == (p_lo < p_hi);
+    const double step = 1e-6 * std::max(1.0, std::abs(need_low_end ? lo : hi));
+    const double outside = need_low_end ? lo - step : hi + step;
+    res.status = core::SolveStatus::kInfeasible;
+    rule_at(outside, need_low_end, &res.infeasible_key, &res.infeasible_rule);
+    res.infeasible_rule = "target porosity " + fmt(target) + " unreachable: " + res.infeasible_rule;
+    res.value = need_low_end ? lo : hi;
+    res.model_porosity = need_low_end ? p_lo : p_hi;
+    set_slot(res.design, res.value);
+    return res;
+  }
+
+  // 3. Ceres: one residual, one bounded parameter.
+  double x = std::clamp(res.initial_value, lo, hi);
+  ceres::Problem problem;
+  auto* cost = new ceres::AutoDiffCostFunction<PorosityResidual, 1, 1>(
+      new PorosityResidual{&res.design, &quad, target});
+  problem.AddResidualBlock(cost, nullptr, &x);
+  problem.SetParameterLowerBound(&x, 0, lo);
+  problem.SetParameterUpperBound(&x, 0, hi);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = 1e-16;
+  so.gradient_tolerance = 1e-20;
+  so.parameter_tolerance = 1e-14;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  res.ceres_summary = summary.BriefReport();
+  res.iterations = int(summary.iterations.size());
+  res.value = x;
+  set_slot(res.design, x);
+  res.model_porosity = porosity_at(x);
+  if (std::abs(res.model_porosity - target) <= options.tolerance) {
+    res.status = core::SolveStatus::kConverged;
+    res.solved = prepare(res.design);
+  } else {
+    res.status = core::SolveStatus::kNotConverged;
+  }
+  return res;
+}
+
+}  // namespace fgs::porosity
