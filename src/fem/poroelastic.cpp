@@ -1,0 +1,741 @@
+#include "fem/poroelastic.hpp"
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+namespace fgs::fem {
+namespace {
+
+using Index = std::ptrdiff_t;
+
+/// Reference hex8 data for the unit cube; scaled by h (stiffness) and h^2 (divergence integral).
+struct UnitHex {
+  std::array<double, 24 * 24> k_lambda{};  ///< integral of B^T m m^T B
+  std::array<double, 24 * 24> k_mu{};      ///< integral of B^T diag(2,2,2,1,1,1) B (engineering shears)
+  std::array<double, 24> div{};            ///< integral of dN_a/dx_c, entry 3a + c
+};
+
+UnitHex make_unit_hex() {
+  UnitHex u;
+  const double gp[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
+  for (int qz = 0; qz < 2; ++qz)
+    for (int qy = 0; qy < 2; ++qy)
+      for (int qx = 0; qx < 2; ++qx) {
+        const double x[3] = {gp[qx], gp[qy], gp[qz]};
+        double dn[8][3];
+        for (int a = 0; a < 8; ++a) {
+          const int b[3] = {a & 1, (a >> 1) & 1, (a >> 2) & 1};
+          double f[3], df[3];
+          for (int d = 0; d < 3; ++d) {
+            f[d] = b[d] ? x[d] : 1.0 - x[d];
+            df[d] = b[d] ? 1.0 : -1.0;
+          }
+          dn[a][0] = df[0] * f[1] * f[2];
+          dn[a][1] = f[0] * df[1] * f[2];
+          dn[a][2] = f[0] * f[1] * df[2];
+        }
+        // B rows: xx, yy, zz, xy, yz, zx (engineering shear).
+        double bm[6][24] = {};
+        for (int a = 0; a < 8; ++a) {
+          bm[0][3 * a + 0] = dn[a][0];
+          bm[1][3 * a + 1] = dn[a][1];
+          bm[2][3 * a + 2] = dn[a][2];
+          bm[3][3 * a + 0] = dn[a][1];
+          bm[3][3 * a + 1] = dn[a][0];
+          bm[4][3 * a + 1] = dn[a][2];
+          bm[4][3 * a + 2] = dn[a][1];
+          bm[5][3 * a + 2] = dn[a][0];
+          bm[5][3 * a + 0] = dn[a][2];
+        }
+        const double w = 1.0 / 8.0;
+        const double dmu[6] = {2, 2, 2, 1, 1, 1};
+        for (int r = 0; r < 24; ++r) {
+          const double mr = bm[0][r] + bm[1][r] + bm[2][r];
+          u.div[r] += w * mr;
+          for (int s = 0; s < 24; ++s) {
+            const double ms = bm[0][s] + bm[1][s] + bm[2][s];
+            u.k_lambda[r * 24 + s] += w * mr * ms;
+            double acc = 0.0;
+            for (int v = 0; v < 6; ++v) acc += dmu[v] * bm[v][r] * bm[v][s];
+            u.k_mu[r * 24 + s] += w * acc;
+          }
+        }
+      }
+  return u;
+}
+
+const UnitHex& unit_hex() {
+  static const UnitHex u = make_unit_hex();
+  return u;
+}
+
+constexpr std::size_t kDotBlock = 8192;
+
+/// Dot product with a fixed blocking, so the sum does not depend on the thread count.
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  const std::size_t n = a.size();
+  const std::size_t nb = (n + kDotBlock - 1) / kDotBlock;
+  std::vector<double> part(nb, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t blk = 0; blk < nb; ++blk) {
+    const std::size_t lo = blk * kDotBlock, hi = std::min(n, lo + kDotBlock);
+    double s = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) s += a[i] * b[i];
+    part[blk] = s;
+  }
+  double s = 0.0;
+  for (double v : part) s += v;
+  return s;
+}
+
+void require(bool ok, const std::string& key, const std::string& value, const std::string& rule) {
+  if (!ok) throw core::InputError("PoroelasticOptions", key, value, rule);
+}
+
+}  // namespace
+
+void PoroelasticOptions::validate() const {
+  require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "relative_tolerance",
+          std::to_string(relative_tolerance), "must be in (0, 1)");
+  require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
+  require(std::isfinite(pressure_stabilisation) && pressure_stabilisation >= 0.0, "pressure_stabilisation",
+          std::to_string(pressure_stabilisation), "must be finite and >= 0");
+}
+
+struct PoroelasticStepper::Impl {
+  PoroelasticProblem prob;
+  PoroelasticOptions opt;
+  core::Grid3 g;
+  std::size_t nn = 0, ne = 0;
+  double h = 0.0;
+
+  std::vector<char> active;        // per element
+  std::vector<double> lam, mu;     // per element [MPa]
+  std::vector<double> alpha_h2;    // per element alpha * h^2
+  std::vector<Index> map;          // full dof -> reduced index, -1 fixed / inactive
+  std::vector<Index> red_ptr, red_list;  // reduced index -> full dofs (CSR)
+  std::size_t nu = 0;
+
+  std::vector<Index> pidx;         // element -> pressure dof or -1
+  std::vector<std::size_t> pel;    // pressure dof -> element
+  std::size_t np = 0;
+  std::vector<double> s_diag;      // V / M per pressure dof
+  std::vector<std::array<Index, 6>> nb;        // neighbour pressure dofs (-x,+x,-y,+y,-z,+z), -1 none
+  std::vector<std::array<double, 6>> t_flow;   // face transmissibility k_f h (interior faces)
+  std::vector<std::array<double, 6>> t_stab;   // stabilisation transmissibility
+  std::vector<std::array<char, 6>> drained_face;
+  std::vector<double> tb_flow, tb_stab;        // drained-boundary sums (to p = 0)
+  std::vector<double> d_schur;                 // alpha^2 V / (lambda + 2 mu)
+
+  std::array<std::vector<std::size_t>, 8> colour;  // elements per colour (active only)
+
+  std::vector<double> u, p;        // state: full displacement, pressure per element
+  int last_iter = 0;
+  double last_res = 0.0;
+
+  // Direct solver cache.
+  double cached_dt = -1.0;
+  std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>> ldlt;
+  // MINRES preconditioner cache.
+  std::vector<double> inv_kdiag;
+  std::unique_ptr<Eigen::IncompleteCholesky<double, Eigen::Lower>> pic;
+  double pic_dt = -1.0;
+
+  std::array<std::size_t, 8> element_nodes(std::size_t e) const {
+    const int i = int(e % std::size_t(g.nx));
+    const int j = int((e / std::size_t(g.nx)) % std::size_t(g.ny));
+    const int k = int(e / (std::size_t(g.nx) * std::size_t(g.ny)));
+    std::array<std::size_t, 8> n{};
+    for (int a = 0; a < 8; ++a) n[a] = node_index(g, i + (a & 1), j + ((a >> 1) & 1), k + ((a >> 2) & 1));
+    return n;
+  }
+
+  bool use_direct() const {
+    if (opt.linear_solver == PoroLinearSolver::kDirect) return true;
+    if (opt.linear_solver == PoroLinearSolver::kMinres) return false;
+    return nu + np <= opt.direct_max_dofs;
+  }
+
+  void setup(const std::vector<std::vector<std::size_t>>& ties);
+  void apply(const std::vector<double>& x, std::vector<double>& y, double dt) const;
+  void gtu(const std::vector<double>& ufull, std::vector<double>& out) const;
+  void expand(const std::vector<double>& x, std::vector<double>& ufull) const;
+  void restrict_add(const std::vector<double>& ufull, std::vector<double>& y) const;
+  double a_diag(std::size_t i, double dt) const;
+  void apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const;
+  void factor_direct(double dt);
+  void build_preconditioner(double dt);
+  void precondition(const std::vector<double>& r, std::vector<double>& z) const;
+  core::SolveStatus minres(const std::vector<double>& b, std::vector<double>& x, double dt);
+};
+
+void PoroelasticStepper::Impl::setup(const std::vector<std::vector<std::size_t>>& ties) {
+  g = prob.solid.grid;
+  h = g.h;
+  nn = num_nodes(g);
+  ne = g.size();
+  const auto& s = prob.solid;
+  auto bad_size = [&](const char* key, std::size_t got, std::size_t want) {
+    if (got != want)
+      throw core::InputError("PoroelasticProblem", key, std::to_string(got),
+                             "must have " + std::to_string(want) + " entries");
+  };
+  if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0 || !(h > 0.0))
+    throw core::InputError("PoroelasticProblem", "solid.grid", "", "needs positive extents and h");
+  bad_size("solid.youngs_MPa", s.youngs_MPa.size(), ne);
+  bad_size("solid.poisson", s.poisson.size(), ne);
+  bad_size("solid.fixed", s.fixed.size(), nn);
+  bad_size("solid.force_N", s.force_N.size(), 3 * nn);
+  bad_size("permeability_mm4_per_Ns", prob.permeability_mm4_per_Ns.size(), ne);
+  bad_size("biot_alpha", prob.biot_alpha.size(), ne);
+  bad_size("storage_per_MPa", prob.storage_per_MPa.size(), ne);
+  bad_size("porosity", prob.porosity.size(), ne);
+  bad_size("drained", prob.drained.size(), nn);
+
+  active.assign(ne, 0);
+  lam.assign(ne, 0.0);
+  mu.assign(ne, 0.0);
+  alpha_h2.assign(ne, 0.0);
+  std::vector<char> node_active(nn, 0);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const double E = s.youngs_MPa[e], nu_ = s.poisson[e];
+    if (!(E > 0.0)) continue;
+    if (!(nu_ >= 0.0 && nu_ < 0.5))
+      throw core::InputError("PoroelasticProblem", "solid.poisson", std::to_string(nu_), "must be in [0, 0.5)");
+    active[e] = 1;
+    lam[e] = E * nu_ / ((1.0 + nu_) * (1.0 - 2.0 * nu_));
+    mu[e] = E / (2.0 * (1.0 + nu_));
+    for (auto n : element_nodes(e)) node_active[n] = 1;
+  }
+  // Displacement dof numbering with ties.
+  std::vector<Index> parent(3 * nn, -1);
+  for (const auto& group : ties) {
+    if (group.empty()) continue;
+    for (auto d : group) {
+      if (d >= 3 * nn || !node_active[d / 3] || (s.fixed[d / 3] >> (d % 3)) & 1)
+        throw core::InputError("PoroelasticStepper", "ties", std::to_string(d), "tied dofs must be free");
+    }
+    for (auto d : group)
+      if (d != group[0]) parent[d] = Index(group[0]);
+  }
+  map.assign(3 * nn, -1);
+  nu = 0;
+  for (std::size_t d = 0; d < 3 * nn; ++d) {
+    if (!node_active[d / 3] || ((s.fixed[d / 3] >> (d % 3)) & 1) || parent[d] >= 0) continue;
+    map[d] = Index(nu++);
+  }
+  for (std::size_t d = 0; d < 3 * nn; ++d)
+    if (parent[d] >= 0) map[d] = map[std::size_t(parent[d])];
+  red_ptr.assign(nu + 1, 0);
+  for (std::size_t d = 0; d < 3 * nn; ++d)
+    if (map[d] >= 0) ++red_ptr[std::size_t(map[d]) + 1];
+  for (std::size_t r = 0; r < nu; ++r) red_ptr[r + 1] += red_ptr[r];
+  red_list.assign(std::size_t(red_ptr[nu]), 0);
+  {
+    std::vector<Index> fill(red_ptr.begin(), red_ptr.end() - 1);
+    for (std::size_t d = 0; d < 3 * nn; ++d)
+      if (map[d] >= 0) red_list[std::size_t(fill[std::size_t(map[d])]++)] = Index(d);
+  }
+
+  // Pressure dofs: active elements carrying fluid.
+  pidx.assign(ne, -1);
+  pel.clear();
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (!active[e]) continue;
+    const double k = prob.permeability_mm4_per_Ns[e], a = prob.biot_alpha[e], st = prob.storage_per_MPa[e];
+    if (!(k >= 0.0) || !(a >= 0.0 && a <= 1.0) || !(st >= 0.0))
+      throw core::InputError("PoroelasticProblem", "fluid properties", "element " + std::to_string(e),
+                             "need k >= 0, alpha in [0, 1], storage >= 0");
+    if (k > 0.0 || a > 0.0 || st > 0.0) {
+      pidx[e] = Index(pel.size());
+      pel.push_back(e);
+      alpha_h2[e] = a * h * h;
+    }
+  }
+  np = pel.size();
+  const double vol = h * h * h;
+  const double beta = opt.pressure_stabilisation;
+  s_diag.assign(np, 0.0);
+  d_schur.assign(np, 0.0);
+  nb.assign(np, {-1, -1, -1, -1, -1, -1});
+  t_flow.assign(np, {});
+  t_stab.assign(np, {});
+  drained_face.assign(np, {});
+  tb_flow.assign(np, 0.0);
+  tb_stab.assign(np, 0.0);
+  auto tau = [&](std::size_t e) { return beta * h * h / (lam[e] + 2.0 * mu[e]); };
+  auto harm = [](double a, double b) { return (a > 0.0 && b > 0.0) ? 2.0 * a * b / (a + b) : 0.0; };
+  for (std::size_t i = 0; i < np; ++i) {
+    const std::size_t e = pel[i];
+    const int ei = int(e % std::size_t(g.nx));
+    const int ej = int((e / std::size_t(g.nx)) % std::size_t(g.ny));
+    const int ek = int(e / (std::size_t(g.nx) * std::size_t(g.ny)));
+    const double a = prob.biot_alpha[e];
+    s_diag[i] = vol * prob.storage_per_MPa[e];
+    d_schur[i] = a * a * vol / (lam[e] + 2.0 * mu[e]);
+    const double ke = prob.permeability_mm4_per_Ns[e];
+    for (int f = 0; f < 6; ++f) {
+      const int d = f / 2, side = f % 2;
+      int c[3] = {ei, ej, ek};
+      c[d] += side ? 1 : -1;
+      const int ext[3] = {g.nx, g.ny, g.nz};
+      Index j = -1;
+      if (c[d] >= 0 && c[d] < ext[d]) j = pidx[g.index(c[0], c[1], c[2])];
+      if (j >= 0) {
+        const std::size_t e2 = pel[std::size_t(j)];
+        nb[i][f] = j;
+        t_flow[i][f] = harm(ke, prob.permeability_mm4_per_Ns[e2]) * h;
+        t_stab[i][f] = harm(tau(e), tau(e2)) * h;
+        continue;
+      }
+      // Boundary face of the fluid domain: drained when its four nodes are.
+      bool all = true;
+      for (int a2 = 0; a2 < 8 && all; ++a2) {
+        const int b[3] = {a2 & 1, (a2 >> 1) & 1, (a2 >> 2) & 1};
+        if (b[d] != side) continue;
+        all = prob.drained[node_index(g, ei + b[0], ej + b[1], ek + b[2])] != 0;
+      }
+      if (all) {
+        drained_face[i][f] = 1;
+        tb_flow[i] += 2.0 * ke * h;
+        tb_stab[i] += 2.0 * tau(e) * h;
+      }
+    }
+  }
+  for (auto& c : colour) c.clear();
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (!active[e]) continue;
+    const int i = int(e % std::size_t(g.nx));
+    const int j = int((e / std::size_t(g.nx)) % std::size_t(g.ny));
+    const int k = int(e / (std::size_t(g.nx) * std::size_t(g.ny)));
+    colour[(i & 1) | ((j & 1) << 1) | ((k & 1) << 2)].push_back(e);
+  }
+  u.assign(3 * nn, 0.0);
+  p.assign(ne, 0.0);
+}
+
+void PoroelasticStepper::Impl::expand(const std::vector<double>& x, std::vector<double>& ufull) const {
+  ufull.assign(3 * nn, 0.0);
+#pragma omp parallel for schedule(static)
+  for (Index d = 0; d < Index(3 * nn); ++d)
+    if (map[std::size_t(d)] >= 0) ufull[std::size_t(d)] = x[std::size_t(map[std::size_t(d)])];
+}
+
+void PoroelasticStepper::Impl::restrict_add(const std::vector<double>& ufull, std::vector<double>& y) const {
+#pragma omp parallel for schedule(static)
+  for (Index r = 0; r < Index(nu); ++r) {
+    double s = 0.0;
+    for (Index q = red_ptr[std::size_t(r)]; q < red_ptr[std::size_t(r) + 1]; ++q) s += ufull[std::size_t(red_list[std::size_t(q)])];
+    y[std::size_t(r)] += s;
+  }
+}
+
+void PoroelasticStepper::Impl::gtu(const std::vector<double>& ufull, std::vector<double>& out) const {
+  const auto& uh = unit_hex();
+  out.assign(np, 0.0);
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < Index(np); ++i) {
+    const std::size_t e = pel[std::size_t(i)];
+    const auto n = element_nodes(e);
+    double s = 0.0;
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) s += uh.div[3 * a + c] * ufull[3 * n[a] + c];
+    out[std::size_t(i)] = alpha_h2[e] * s;
+  }
+}
+
+double PoroelasticStepper::Impl::a_diag(std::size_t i, double dt) const {
+  double d = s_diag[i] + tb_stab[i] + dt * tb_flow[i];
+  for (int f = 0; f < 6; ++f) d += t_stab[i][f] + dt * t_flow[i][f];
+  return d;
+}
+
+void PoroelasticStepper::Impl::apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const {
+  out.assign(np, 0.0);
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < Index(np); ++i) {
+    double s = a_diag(std::size_t(i), dt) * pv[std::size_t(i)];
+    for (int f = 0; f < 6; ++f) {
+      const Index j = nb[std::size_t(i)][f];
+      if (j >= 0) s -= (t_stab[std::size_t(i)][f] + dt * t_flow[std::size_t(i)][f]) * pv[std::size_t(j)];
+    }
+    out[std::size_t(i)] = s;
+  }
+}
+
+/// y = [K u - G p; -G^T u - A p] for x = [u (reduced); p (pressure dofs)].
+void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<double>& y, double dt) const {
+  const auto& uh = unit_hex();
+  std::vector<double> ufull, yfull(3 * nn, 0.0);
+  expand(x, ufull);
+  for (const auto& elems : colour) {
+#pragma omp parallel for schedule(static)
+    for (Index q = 0; q < Index(elems.size()); ++q) {
+      const std::size_t e = elems[std::size_t(q)];
+      const auto n = element_nodes(e);
+      double ue[24], fe[24];
+      for (int a = 0; a < 8; ++a)
+        for (int c = 0; c < 3; ++c) ue[3 * a + c] = ufull[3 * n[a] + c];
+      const double cl = lam[e] * h, cm = mu[e] * h;
+      const double gp = pidx[e] >= 0 ? alpha_h2[e] * x[nu + std::size_t(pidx[e])] : 0.0;
+      for (int r = 0; r < 24; ++r) {
+        double sl = 0.0, sm = 0.0;
+        const double* kl = &uh.k_lambda[std::size_t(r) * 24];
+        const double* km = &uh.k_mu[std::size_t(r) * 24];
+        for (int s = 0; s < 24; ++s) {
+          sl += kl[s] * ue[s];
+          sm += km[s] * ue[s];
+        }
+        fe[r] = cl * sl + cm * sm - gp * uh.div[r];
+      }
+      for (int a = 0; a < 8; ++a)
+        for (int c = 0; c < 3; ++c) yfull[3 * n[a] + c] += fe[3 * a + c];
+    }
+  }
+  y.assign(nu + np, 0.0);
+  restrict_add(yfull, y);
+  std::vector<double> pv(x.begin() + Index(nu), x.end()), ap, gu;
+  apply_a(pv, ap, dt);
+  gtu(ufull, gu);
+  for (std::size_t i = 0; i < np; ++i) y[nu + i] = -gu[i] - ap[i];
+}
+
+void PoroelasticStepper::Impl::factor_direct(double dt) {
+  const auto& uh = unit_hex();
+  std::vector<Eigen::Triplet<double, int>> trip;
+  trip.reserve(ne * 300 + np * 8);
+  for (std::size_t e = 0; e < ne; ++e) {
+    if (!active[e]) continue;
+    const auto n = element_nodes(e);
+    Index rows[24];
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) rows[3 * a + c] = map[3 * n[a] + c];
+    const double cl = lam[e] * h, cm = mu[e] * h;
+    for (int r = 0; r < 24; ++r) {
+      if (rows[r] < 0) continue;
+      for (int s = 0; s < 24; ++s) {
+        if (rows[s] < 0 || rows[s] > rows[r]) continue;  // lower triangle
+        const double v = cl * uh.k_lambda[std::size_t(r) * 24 + s] + cm * uh.k_mu[std::size_t(r) * 24 + s];
+        trip.emplace_back(int(rows[r]), int(rows[s]), v);
+      }
+      if (pidx[e] >= 0)
+        trip.emplace_back(int(nu) + int(pidx[e]), int(rows[r]), -alpha_h2[e] * uh.div[r]);
+    }
+  }
+  for (std::size_t i = 0; i < np; ++i) {
+    trip.emplace_back(int(nu + i), int(nu + i), -a_diag(i, dt));
+    for (int f = 0; f < 6; ++f) {
+      const Index j = nb[i][f];
+      if (j >= 0 && std::size_t(j) < i)
+        trip.emplace_back(int(nu + i), int(nu + std::size_t(j)), t_stab[i][f] + dt * t_flow[i][f]);
+    }
+  }
+  Eigen::SparseMatrix<double> m(int(nu + np), int(nu + np));
+  m.setFromTriplets(trip.begin(), trip.end());
+  ldlt = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>>();
+  ldlt->compute(m);
+  cached_dt = dt;
+}
+
+void PoroelasticStepper::Impl::build_preconditioner(double dt) {
+  const auto& uh = unit_hex();
+  if (inv_kdiag.size() != nu) {
+    std::vector<double> dfull(3 * nn, 0.0);
+    for (const auto& elems : colour) {
+#pragma omp parallel for schedule(static)
+      for (Index q = 0; q < Index(elems.size()); ++q) {
+        const std::size_t e = elems[std::size_t(q)];
+        const auto n = element_nodes(e);
+        for (int a = 0; a < 8; ++a)
+          for (int c = 0; c < 3; ++c) {
+            const int r = 3 * a + c;
+            dfull[3 * n[a] + c] += h * (lam[e] * uh.k_lambda[std::size_t(r) * 25] + mu[e] * uh.k_mu[std::size_t(r) * 25]);
+          }
+      }
+    }
+    inv_kdiag.assign(nu, 0.0);
+    restrict_add(dfull, inv_kdiag);
+    for (auto& v : inv_kdiag) v = 1.0 / v;
+  }
+  if (pic && pic_dt == dt) return;
+  std::vector<Eigen::Triplet<double, int>> trip;
+  trip.reserve(np * 4);
+  for (std::size_t i = 0; i < np; ++i) {
+    trip.emplace_back(int(i), int(i), a_diag(i, dt) + d_schur[i]);
+    for (int f = 0; f < 6; ++f) {
+      const Index j = nb[i][f];
+      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -(t_stab[i][f] + dt * t_flow[i][f]));
+    }
+  }
+  Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
+  m.setFromTriplets(trip.begin(), trip.end());
+  pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
+  pic->compute(m);
+  pic_dt = dt;
+}
+
+void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
+  z.assign(nu + np, 0.0);
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
+  if (np == 0) return;
+  Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
+  Eigen::VectorXd zp = pic->solve(rp);
+  for (std::size_t i = 0; i < np; ++i) z[nu + i] = zp[Index(i)];
+}
+
+/// Preconditioned MINRES (Paige–Saunders recurrences in the preconditioned inner product).
+core::SolveStatus PoroelasticStepper::Impl::minres(const std::vector<double>& b, std::vector<double>& x, double dt) {
+  build_preconditioner(dt);
+  const std::size_t n = nu + np;
+  std::vector<double> zb;
+  precondition(b, zb);
+  const double bnorm = std::sqrt(std::max(0.0, dot(b, zb)));
+  last_iter = 0;
+  if (bnorm == 0.0) {
+    x.assign(n, 0.0);
+    last_res = 0.0;
+    return core::SolveStatus::kConverged;
+  }
+  std::vector<double> ax, v(n), v_old(n, 0.0), z, w(n, 0.0), w_old(n, 0.0), w_new(n), az;
+  apply(x, ax, dt);
+  for (std::size_t i = 0; i < n; ++i) v[i] = b[i] - ax[i];
+  precondition(v, z);
+  double gamma = std::sqrt(std::max(0.0, dot(z, v)));
+  double gamma_old = 1.0, eta = gamma;
+  double s_old = 0.0, s = 0.0, c_old = 1.0, c = 1.0;
+  last_res = eta / bnorm;
+  if (last_res <= opt.relative_tolerance) return core::SolveStatus::kConverged;
+  std::vector<double> v_new(n), z_new;
+  for (int it = 1; it <= opt.max_iterations; ++it) {
+    for (auto& zi : z) zi /= gamma;
+    apply(z, az, dt);
+    const double delta = dot(az, z);
+    for (std::size_t i = 0; i < n; ++i) v_new[i] = az[i] - (delta / gamma) * v[i] - (gamma / gamma_old) * v_old[i];
+    precondition(v_new, z_new);
+    const double gamma_new = std::sqrt(std::max(0.0, dot(z_new, v_new)));
+    const double a0 = c * delta - c_old * s * gamma;
+    const double a1 = std::sqrt(a0 * a0 + gamma_new * gamma_new);
+    const double a2 = s * delta + c_old * c * gamma;
+    const double a3 = s_old * gamma;
+    c_old = c;
+    s_old = s;
+    c = a0 / a1;
+    s = gamma_new / a1;
+    for (std::size_t i = 0; i < n; ++i) w_new[i] = (z[i] - a3 * w_old[i] - a2 * w[i]) / a1;
+    for (std::size_t i = 0; i < n; ++i) x[i] += c * eta * w_new[i];
+    eta = -s * eta;
+    std::swap(w_old, w);
+    std::swap(w, w_new);
+    std::swap(v_old, v);
+    std::swap(v, v_new);
+    std::swap(z, z_new);
+    gamma_old = gamma;
+    gamma = gamma_new;
+    last_iter = it;
+    last_res = std::abs(eta) / bnorm;
+    if (last_res <= opt.relative_tolerance) return core::SolveStatus::kConverged;
+    if (!(gamma > 0.0)) break;
+  }
+  return last_res <= opt.relative_tolerance ? core::SolveStatus::kConverged : core::SolveStatus::kNotConverged;
+}
+
+PoroelasticStepper::PoroelasticStepper(const PoroelasticProblem& problem, const PoroelasticOptions& options,
+                                       const std::vector<std::vector<std::size_t>>& ties)
+    : impl_(std::make_unique<Impl>()) {
+  options.validate();
+  impl_->prob = problem;
+  impl_->opt = options;
+  impl_->setup(ties);
+}
+
+PoroelasticStepper::~PoroelasticStepper() = default;
+
+core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, const std::vector<double>* guess_u,
+                                           const std::vector<double>* guess_p) {
+  Impl& m = *impl_;
+  if (!(dt_s > 0.0) || !std::isfinite(load_factor)) return core::SolveStatus::kInfeasible;
+  const std::size_t n = m.nu + m.np;
+  // Right-hand side: load and the previous state's fluid content.
+  std::vector<double> b(n, 0.0), ffull(m.prob.solid.force_N);
+  for (auto& f : ffull) f *= load_factor;
+  m.restrict_add(ffull, b);
+  std::vector<double> gu, pold(m.np), spold;
+  m.gtu(m.u, gu);
+  for (std::size_t i = 0; i < m.np; ++i) pold[i] = m.p[m.pel[i]];
+  for (std::size_t i = 0; i < m.np; ++i) b[m.nu + i] = -(gu[i] + (m.s_diag[i] + m.tb_stab[i]) * pold[i]);
+  // Stabilisation couples neighbours in the increment term.
+  for (std::size_t i = 0; i < m.np; ++i) {
+    double s = 0.0;
+    for (int f = 0; f < 6; ++f) {
+      const Index j = m.nb[i][f];
+      if (j >= 0) s += m.t_stab[i][f] * (pold[i] - pold[std::size_t(j)]);
+    }
+    b[m.nu + i] -= s;
+  }
+  std::vector<double> x(n, 0.0);
+  core::SolveStatus status;
+  if (m.use_direct()) {
+    if (m.cached_dt != dt_s || !m.ldlt) m.factor_direct(dt_s);
+    if (m.ldlt->info() != Eigen::Success) return core::SolveStatus::kInfeasible;
+    Eigen::Map<const Eigen::VectorXd> bv(b.data(), Index(n));
+    Eigen::VectorXd xv = m.ldlt->solve(bv);
+    for (std::size_t i = 0; i < n; ++i) x[i] = xv[Index(i)];
+    m.last_iter = 0;
+    // Residual in the preconditioner-free 2-norm relative to the rhs, as a sanity figure.
+    std::vector<double> ax;
+    m.apply(x, ax, dt_s);
+    double rr = 0.0, bb = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      rr += (b[i] - ax[i]) * (b[i] - ax[i]);
+      bb += b[i] * b[i];
+    }
+    m.last_res = bb > 0.0 ? std::sqrt(rr / bb) : 0.0;
+    status = std::isfinite(m.last_res) && m.last_res < 1e-6 ? core::SolveStatus::kConverged
+                                                            : core::SolveStatus::kNotConverged;
+  } else {
+    const std::vector<double>& gu0 = guess_u ? *guess_u : m.u;
+    const std::vector<double>& gp0 = guess_p ? *guess_p : m.p;
+    for (std::size_t r = 0; r < m.nu; ++r) x[r] = gu0[std::size_t(m.red_list[std::size_t(m.red_ptr[r])])];
+    for (std::size_t i = 0; i < m.np; ++i) x[m.nu + i] = gp0[m.pel[i]];
+    status = m.minres(b, x, dt_s);
+  }
+  m.expand(x, m.u);
+  std::fill(m.p.begin(), m.p.end(), 0.0);
+  for (std::size_t i = 0; i < m.np; ++i) m.p[m.pel[i]] = x[m.nu + i];
+  return status;
+}
+
+const std::vector<double>& PoroelasticStepper::displacement() const { return impl_->u; }
+const std::vector<double>& PoroelasticStepper::pressure() const { return impl_->p; }
+int PoroelasticStepper::last_iterations() const { return impl_->last_iter; }
+double PoroelasticStepper::last_relative_residual() const { return impl_->last_res; }
+std::size_t PoroelasticStepper::num_unknowns() const { return impl_->nu + impl_->np; }
+
+void PoroelasticStepper::fill_fields(PoroelasticSolution& out) const {
+  const Impl& m = *impl_;
+  out.octahedral_shear_strain.assign(m.ne, 0.0f);
+  out.fluid_velocity_mm_per_s.assign(m.ne, 0.0f);
+  out.pore_pressure_MPa.assign(m.ne, 0.0f);
+  out.von_mises_MPa.assign(m.ne, 0.0f);
+  const double h = m.h;
+  const bool engineering = m.opt.strain == PoroShearStrain::kEngineering;
+  const bool seepage = m.opt.velocity == FluidVelocity::kSeepage;
+#pragma omp parallel for schedule(static)
+  for (Index ei = 0; ei < Index(m.ne); ++ei) {
+    const std::size_t e = std::size_t(ei);
+    if (!m.active[e]) continue;
+    const auto n = m.element_nodes(e);
+    double gr[3][3] = {};  // gr[c][d] = du_c / dx_d at the centre
+    for (int a = 0; a < 8; ++a) {
+      const double dn[3] = {((a & 1) ? 0.25 : -0.25) / h, (((a >> 1) & 1) ? 0.25 : -0.25) / h,
+                            (((a >> 2) & 1) ? 0.25 : -0.25) / h};
+      for (int c = 0; c < 3; ++c)
+        for (int d = 0; d < 3; ++d) gr[c][d] += m.u[3 * n[a] + c] * dn[d];
+    }
+    const double exx = gr[0][0], eyy = gr[1][1], ezz = gr[2][2];
+    const double exy = 0.5 * (gr[0][1] + gr[1][0]), eyz = 0.5 * (gr[1][2] + gr[2][1]),
+                 ezx = 0.5 * (gr[2][0] + gr[0][2]);
+    const double sh = engineering ? 4.0 : 1.0;
+    const double q = (exx - eyy) * (exx - eyy) + (eyy - ezz) * (eyy - ezz) + (ezz - exx) * (ezz - exx) +
+                     6.0 * sh * (exy * exy + eyz * eyz + ezx * ezx);
+    out.octahedral_shear_strain[e] = float(2.0 / 3.0 * std::sqrt(q));
+    const double tr = exx + eyy + ezz, l = m.lam[e], mu2 = 2.0 * m.mu[e];
+    const double sxx = l * tr + mu2 * exx, syy = l * tr + mu2 * eyy, szz = l * tr + mu2 * ezz;
+    const double sxy = mu2 * exy, syz = mu2 * eyz, szx = mu2 * ezx;
+    out.von_mises_MPa[e] = float(std::sqrt(0.5 * ((sxx - syy) * (sxx - syy) + (syy - szz) * (syy - szz) +
+                                                  (szz - sxx) * (szz - sxx)) +
+                                           3.0 * (sxy * sxy + syz * syz + szx * szx)));
+    const Index i = m.pidx[e];
+    if (i < 0) continue;
+    const std::size_t iu = std::size_t(i);
+    const double pe = m.p[e];
+    out.pore_pressure_MPa[e] = float(pe);
+    const double ke = m.prob.permeability_mm4_per_Ns[e];
+    double qv[3] = {0.0, 0.0, 0.0};
+    for (int f = 0; f < 6; ++f) {
+      const int d = f / 2;
+      const double sign = (f % 2) ? 1.0 : -1.0;  // flux in +d through this face = sign * outward flux
+      double outward = 0.0;                      // outward flux density through the face [mm/s]
+      const Index j = m.nb[iu][f];
+      if (j >= 0) {
+        outward = m.t_flow[iu][f] / (h * h) * (pe - m.p[m.pel[std::size_t(j)]]);
+      } else if (m.drained_face[iu][f]) {
+        outward = 2.0 * ke / h * pe;
+      }
+      qv[d] += 0.5 * sign * outward;
+    }
+    double speed = std::sqrt(qv[0] * qv[0] + qv[1] * qv[1] + qv[2] * qv[2]);
+    if (seepage) {
+      const double por = m.prob.porosity[e];
+      speed = por > 0.0 ? speed / por : 0.0;
+    }
+    out.fluid_velocity_mm_per_s[e] = float(speed);
+  }
+}
+
+PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
+                                      const PoroelasticSolution* warm_start) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  PoroelasticSolution sol;
+  const std::size_t ne = problem.solid.grid.size(), nn = num_nodes(problem.solid.grid);
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  if (!(problem.ramp_time_s > 0.0) || problem.time_steps < 1) {
+    sol.status = core::SolveStatus::kInfeasible;
+    return sol;
+  }
+  std::unique_ptr<PoroelasticStepper> stepper;
+  try {
+    stepper = std::make_unique<PoroelasticStepper>(problem, options);
+  } catch (const core::InputError&) {
+    sol.status = core::SolveStatus::kInfeasible;
+    sol.wall_s = elapsed();
+    return sol;
+  }
+  const bool warm = warm_start && warm_start->displacement_mm.size() == 3 * nn &&
+                    warm_start->pressure_MPa.size() == ne;
+  const double dt = problem.ramp_time_s / problem.time_steps;
+  sol.status = core::SolveStatus::kConverged;
+  std::vector<double> gu, gp;
+  for (int s = 1; s <= problem.time_steps; ++s) {
+    const double frac = double(s) / problem.time_steps;
+    const std::vector<double>* pu = nullptr;
+    const std::vector<double>* pp = nullptr;
+    if (warm) {
+      gu = warm_start->displacement_mm;
+      gp = warm_start->pressure_MPa;
+      for (auto& v : gu) v *= frac;
+      for (auto& v : gp) v *= frac;
+      pu = &gu;
+      pp = &gp;
+    } else if (s > 1) {
+      // Linear extrapolation in the load: the state at step s-1 scaled by s / (s-1).
+      gu = stepper->displacement();
+      gp = stepper->pressure();
+      const double sc = double(s) / double(s - 1);
+      for (auto& v : gu) v *= sc;
+      for (auto& v : gp) v *= sc;
+      pu = &gu;
+      pp = &gp;
+    }
+    const auto st = stepper->step(frac, dt, pu, pp);
+    sol.iterations += stepper->last_iterations();
+    sol.relative_residual = std::max(sol.relative_residual, stepper->last_relative_residual());
+    if (st != core::SolveStatus::kConverged) sol.status = st;
+    if (st == core::SolveStatus::kInfeasible) break;
+  }
+  sol.displacement_mm = stepper->displacement();
+  sol.pressure_MPa = stepper->pressure();
+  stepper->fill_fields(sol);
+  sol.wall_s = elapsed();
+  return sol;
+}
+
+}  // namespace fgs::fem

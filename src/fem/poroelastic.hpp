@@ -1,0 +1,128 @@
+#pragma once
+/// Biot poroelasticity on the voxel grid (u–p formulation).
+///
+/// Discretisation: trilinear hexahedra for the displacement u (3 dofs per node) and an element-constant
+/// pore pressure p (one dof per element, Q1–P0). The fluid flux between face-neighbouring elements uses a
+/// two-point flux with the harmonic mean of the neighbours' k/mu; a drained face (all four nodes drained,
+/// no fluid neighbour) holds p = 0 half an element away. Why P0: the outputs the regeneration model needs
+/// are per element, the two-point flux is monotone (no negative pressures at a drained face), the pressure
+/// coupling is then exactly the volumetric term of the selectively reduced-integrated hex (no volumetric
+/// locking in the nearly undrained soft callus), and a jump stabilisation of the pressure increment
+/// (`pressure_stabilisation`) removes the checkerboard mode Q1–P0 allows in enclosed soft regions.
+///
+/// Equations (effective stress sigma = D eps - alpha p I):
+///   momentum:  K u - G p = f(t)
+///   mass:      G^T (u - u_old) + S (p - p_old) + dt H p + Hs (p - p_old) = 0      (backward Euler)
+/// with G_{dof,e} = alpha_e * integral over e of div(N_dof), S = diag(V_e / M_e), H the two-point flux
+/// matrix, Hs the stabilisation. The symmetric system [K, -G; -G^T, -(S + Hs + dt H)] is solved as a whole
+/// (monolithic): by a sparse LDL^T factorisation for small models, or by MINRES with the block-diagonal
+/// preconditioner diag(K^-1 approx, (S + Hs + dt H + D)^-1 approx), D_e = alpha_e^2 V_e / (lambda_e + 2 mu_e),
+/// for large ones. The loop-coupled alternative, fixed-stress splitting, contracts by about
+/// (alpha^2/K_dr) / (alpha^2/K_dr + 1/M) per sweep, which is 0.99996 for granulation tissue (K_dr 0.1 MPa,
+/// M 2300 MPa): it does not converge in the soft-callus regime, so it is not used.
+///
+/// Expected element data (filled by the defect / evaluate modules from the constituents):
+///   Biot coefficient    alpha = 1 - K_drained / K_grain,            K_drained = E / (3 (1 - 2 nu))
+///   storage             1/M   = n / K_fluid + (alpha - n) / K_grain, n = porosity
+///   permeability        k/mu in mm^4/(N s) (1e-14 m^4/(N s) = 1e-2 mm^4/(N s))
+/// An element with alpha = 0, 1/M = 0 and k = 0 (pure titanium, steel) carries no pressure unknown.
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "core/error.hpp"
+#include "fem/problem.hpp"
+
+namespace fgs::fem {
+
+/// Which fluid velocity is reported per element.
+enum class FluidVelocity {
+  kDarcyFlux,  ///< q = -(k/mu) grad p [mm/s]
+  kSeepage,    ///< q / porosity [mm/s] (porosity 0 reports 0)
+};
+
+/// Octahedral shear strain variant (per element, at the element centre).
+enum class PoroShearStrain {
+  kTensor,       ///< (2/3) sqrt((e1-e2)^2 + (e2-e3)^2 + (e3-e1)^2), principal tensor strains
+  kEngineering,  ///< the same formula fed with engineering shear strains gamma_ij = 2 eps_ij
+};
+
+/// Linear solver for each backward-Euler step.
+enum class PoroLinearSolver {
+  kAuto,     ///< direct up to `direct_max_dofs` unknowns, MINRES above
+  kDirect,   ///< sparse LDL^T of the whole symmetric quasi-definite system
+  kMinres,   ///< block-preconditioned MINRES (matrix-free displacement operator)
+};
+
+/// Options of the poroelastic solve; validate() throws core::InputError naming the bad field.
+struct PoroelasticOptions {
+  double relative_tolerance = 1e-8;      ///< MINRES: preconditioned residual / preconditioned rhs
+  int max_iterations = 2000;             ///< MINRES iterations per time step
+  FluidVelocity velocity = FluidVelocity::kDarcyFlux;
+  PoroShearStrain strain = PoroShearStrain::kTensor;
+  PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
+  std::size_t direct_max_dofs = 60000;   ///< kAuto switches to MINRES above this many unknowns
+  /// Jump stabilisation of the pressure increment: face coefficient beta h^2 / (lambda + 2 mu) [mm^4/N]
+  /// (harmonic mean over the two elements); 0 switches it off. Consistent: it vanishes as h -> 0.
+  double pressure_stabilisation = 0.0;
+  /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
+  void validate() const;
+};
+
+/// Result of a ramped poroelastic solve; fields at the end of the ramp (t = ramp_time_s).
+struct PoroelasticSolution {
+  core::SolveStatus status = core::SolveStatus::kNotConverged;
+  std::vector<double> displacement_mm;        ///< 3 per node, component fastest [mm]
+  std::vector<double> pressure_MPa;           ///< per element (the P0 unknown), 0 where no fluid [MPa]
+  std::vector<float> octahedral_shear_strain; ///< per element [-], 0 for void elements
+  std::vector<float> fluid_velocity_mm_per_s; ///< per element, |Darcy flux| or |seepage velocity| [mm/s]
+  std::vector<float> pore_pressure_MPa;       ///< per element [MPa]
+  std::vector<float> von_mises_MPa;           ///< per element, of the total (= effective) stress [MPa]
+  int iterations = 0;                         ///< MINRES iterations summed over the time steps (0: direct)
+  double relative_residual = 0.0;             ///< worst over the steps (preconditioned norm for MINRES)
+  double wall_s = 0.0;                        ///< wall time of the solve [s]
+};
+
+/// Solves the problem with the load ramped linearly from 0 to problem.solid.force_N over
+/// problem.ramp_time_s in problem.time_steps backward-Euler steps, starting from rest (u = 0, p = 0).
+/// `warm_start` (a previous solution of a similar problem, same grid) seeds each step's iterative solve
+/// with the previous end state scaled by t / ramp_time_s. Returns kInfeasible for inconsistent arrays.
+PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
+                                      const PoroelasticSolution* warm_start = nullptr);
+
+/// Lower-level time stepper for arbitrary load histories (consolidation benchmarks, holds after a ramp).
+/// State starts at rest. Each step solves for time t + dt under load_factor * problem.solid.force_N.
+class PoroelasticStepper {
+ public:
+  /// `ties`: optional groups of displacement dofs (3*node + component) constrained to move together
+  /// (a rigid frictionless platen); every member must be free. Throws core::InputError on bad options
+  /// or inconsistent array sizes.
+  PoroelasticStepper(const PoroelasticProblem& problem, const PoroelasticOptions& options,
+                     const std::vector<std::vector<std::size_t>>& ties = {});
+  ~PoroelasticStepper();
+  PoroelasticStepper(const PoroelasticStepper&) = delete;
+  PoroelasticStepper& operator=(const PoroelasticStepper&) = delete;
+
+  /// One backward-Euler step of length dt [s] > 0 to load factor `load_factor`. `guess` (optional):
+  /// full-size displacement (3 per node) and pressure (per element) to start the iterative solve from;
+  /// without it the previous state is used.
+  core::SolveStatus step(double load_factor, double dt_s, const std::vector<double>* guess_u = nullptr,
+                         const std::vector<double>* guess_p = nullptr);
+  /// Current displacement, 3 per node [mm].
+  const std::vector<double>& displacement() const;
+  /// Current pressure, per element [MPa] (0 where there is no fluid unknown).
+  const std::vector<double>& pressure() const;
+  /// Per-element fields of the current state: strain, fluid velocity, pressure, von Mises.
+  void fill_fields(PoroelasticSolution& out) const;
+  /// Iterations of the last step (0 for the direct solver) and its relative residual.
+  int last_iterations() const;
+  double last_relative_residual() const;
+  /// Unknowns of the coupled system (free displacement dofs + pressure dofs).
+  std::size_t num_unknowns() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fgs::fem
