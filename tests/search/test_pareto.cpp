@@ -1,0 +1,165 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "analytic.hpp"
+#include "search/pareto.hpp"
+
+using namespace fgs::search;
+using fgs::core::SolveStatus;
+using fgs::search::testing::exact_hypervolume;
+using fgs::search::testing::two_objective;
+
+namespace {
+ParetoOptions sweep_options(Scalarisation2 method, int subproblems) {
+  ParetoOptions o;
+  o.method = method;
+  o.subproblems = subproblems;
+  o.chains = 4;
+  o.anchor_search.max_evaluations = 300;
+  o.sweep_search.max_evaluations = 150;
+  o.sweep_search.xtol_rel = 1e-7;
+  o.threads = 2;
+  return o;
+}
+}  // namespace
+
+TEST(Pareto, AnchorsGiveIdealAndNadir) {
+  const Problem p = two_objective(true);
+  const ParetoResult r = pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 4));
+  ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+  EXPECT_NEAR(r.normalisation.ideal[0], 0.0, 1e-4);
+  EXPECT_NEAR(r.normalisation.ideal[1], 0.0, 1e-4);
+  EXPECT_NEAR(r.normalisation.nadir[0], 1.0, 1e-3);
+  // f2 = 1 - sqrt(f1) is steep at the anchor: f1 within 1e-6 of 0 still moves f2 by ~1e-3.
+  EXPECT_NEAR(r.normalisation.nadir[1], 1.0, 3e-3);
+}
+
+TEST(Pareto, EpsilonConstraintRecoversConvexAndNonConvexFronts) {
+  for (bool convex : {true, false}) {
+    const Problem p = two_objective(convex);
+    const ParetoResult r =
+        pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 40));
+    ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+    const double exact = exact_hypervolume(convex);
+    EXPECT_NEAR(r.hypervolume / exact, 1.0, 0.02) << (convex ? "convex" : "non-convex");
+    // The 42 returned points alone (anchors + sweep) lose the staircase corners: about 1/(2K).
+    EXPECT_NEAR(r.hypervolume_sweep / exact, 1.0, 0.03) << (convex ? "convex" : "non-convex");
+    // Each sweep point lies on the true front and meets its epsilon bound.
+    for (const auto& sub : r.sweep) {
+      ASSERT_NE(sub.search.status, SolveStatus::kInfeasible);
+      const auto& f = sub.search.best.outcome.objectives;
+      const double front = convex ? 1 - std::sqrt(f[0]) : 1 - f[0] * f[0];
+      EXPECT_NEAR(f[1], front, 2e-3) << "k=" << sub.index << " " << sub.search.message << " x "
+                                     << sub.search.best.x[0] << " " << sub.search.best.x[1] << " "
+                                     << convex;
+      EXPECT_LE(r.normalisation.normalise(1, f[1]), sub.parameter + 1e-5);
+    }
+  }
+}
+
+TEST(Pareto, WeightedSumMissesTheNonConvexPart) {
+  const Problem p = two_objective(false);
+  const ParetoResult ws = pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kWeightedSum, 40));
+  const ParetoResult eps =
+      pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 40));
+  ASSERT_NE(ws.status, SolveStatus::kInfeasible) << ws.message;
+  // The weighted sum's optima sit at the two ends of a concave front.
+  int interior = 0;
+  for (const auto& sub : ws.sweep) {
+    const double f1 = sub.search.best.outcome.objectives[0];
+    interior += f1 > 0.05 && f1 < 0.95;
+  }
+  EXPECT_LE(interior, 2);
+  const double exact = exact_hypervolume(false);
+  EXPECT_LT(ws.hypervolume_sweep / exact, 0.6);
+  EXPECT_GT(eps.hypervolume_sweep / exact, 0.97);
+  // On the convex problem the weighted sum does fine.
+  const ParetoResult ws_convex =
+      pareto_front(two_objective(true), {0, 1}, sweep_options(Scalarisation2::kWeightedSum, 40));
+  EXPECT_GT(ws_convex.hypervolume_sweep / exact_hypervolume(true), 0.95);
+}
+
+TEST(Pareto, AugmentedTchebycheffRecoversNonConvexFront) {
+  const Problem p = two_objective(false);
+  const ParetoResult r = pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kTchebycheff, 40));
+  ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+  EXPECT_NEAR(r.hypervolume / exact_hypervolume(false), 1.0, 0.02);
+}
+
+TEST(Pareto, ArchiveHoldsEveryNonDominatedEvaluation) {
+  const Problem p = two_objective(false);
+  const ParetoResult r =
+      pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 8));
+  ASSERT_FALSE(r.archive.empty());
+  // No history record dominates an archive member, and the archive is sorted by f1.
+  for (std::size_t a = 0; a < r.archive.size(); ++a) {
+    const auto& fa = r.history[r.archive[a]].outcome.objectives;
+    if (a) {
+      EXPECT_LT(r.history[r.archive[a - 1]].outcome.objectives[0], fa[0]);
+    }
+    for (const auto& rec : r.history) {
+      const auto& f = rec.outcome.objectives;
+      EXPECT_FALSE(f[0] <= fa[0] && f[1] <= fa[1] && (f[0] < fa[0] || f[1] < fa[1]));
+    }
+  }
+  // The archive is at least as good as the sweep's returned points alone.
+  EXPECT_GE(r.hypervolume, r.hypervolume_sweep - 1e-12);
+  EXPECT_GT(r.archive.size(), r.sweep.size());
+}
+
+TEST(Pareto, ConstrainedFrontRespectsConstraint) {
+  // Non-convex front cut by x1 <= 0.7: the front ends at f1 = 0.7.
+  Problem p = two_objective(false);
+  auto inner = p.evaluate;
+  p.constraint_count = 1;
+  p.evaluate = [inner](std::span<const double> x) {
+    Outcome o = inner(x);
+    o.constraints = {x[0] - 0.7};
+    return o;
+  };
+  const ParetoResult r =
+      pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 20));
+  ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+  EXPECT_NEAR(r.normalisation.nadir[0], 0.7, 1e-3);
+  EXPECT_NEAR(r.normalisation.ideal[1], 1 - 0.49, 1e-3);
+  for (std::size_t i : r.archive) EXPECT_LE(r.history[i].x[0], 0.7 + 1e-6);
+}
+
+TEST(Pareto, SameFrontWhateverTheThreadCount) {
+  const Problem p = two_objective(false);
+  ParetoOptions o = sweep_options(Scalarisation2::kEpsilonConstraint, 12);
+  o.threads = 1;
+  const ParetoResult one = pareto_front(p, {0, 1}, o);
+  o.threads = 4;
+  const ParetoResult four = pareto_front(p, {0, 1}, o);
+  ASSERT_EQ(one.history.size(), four.history.size());
+  ASSERT_EQ(one.archive, four.archive);
+  for (std::size_t i = 0; i < one.history.size(); ++i) {
+    ASSERT_EQ(one.history[i].x, four.history[i].x) << i;
+    ASSERT_EQ(one.history[i].outcome.objectives, four.history[i].outcome.objectives) << i;
+  }
+  EXPECT_EQ(one.hypervolume, four.hypervolume);
+}
+
+TEST(Pareto, ProgressReportsEvaluationsAndHypervolume) {
+  const Problem p = two_objective(true);
+  long last_evaluations = 0;
+  double last_hv = 0;
+  int calls = 0;
+  const ParetoResult r = pareto_front(p, {0, 1}, sweep_options(Scalarisation2::kEpsilonConstraint, 6),
+                                      nullptr, [&](const ParetoProgress& s) {
+                                        ++calls;
+                                        EXPECT_GE(s.evaluations, last_evaluations);
+                                        last_evaluations = s.evaluations;
+                                        if (s.normalised) last_hv = s.hypervolume;
+                                      });
+  EXPECT_EQ(calls, r.evaluations + r.cache_hits);
+  EXPECT_NEAR(last_hv, r.hypervolume, 0.02);
+}
+
+TEST(Pareto, InvalidObjectivesReported) {
+  const ParetoResult r = pareto_front(two_objective(true), {0, 0}, ParetoOptions{});
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible);
+  EXPECT_FALSE(r.message.empty());
+}
