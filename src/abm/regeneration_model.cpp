@@ -17,12 +17,13 @@ constexpr std::uint16_t kSolidBit = 1u << 12;    // touches a fixed solid (bone,
 constexpr std::uint16_t kSurfaceBit = 1u << 13;  // touches a solid or a differentiated cell (refreshed)
 constexpr std::uint16_t kExitMask = 0x3Fu << kExitShift;
 constexpr std::uint8_t kActed = 255;             // mark_: acted today (divided, born, differentiated)
+constexpr std::uint8_t kMigrated = 1;            // mark_: migrated today
 constexpr std::uint8_t kNoStimulus = 255;        // phenotype_: no stimulus yet
 
 // Phase ids for stream derivation.
 constexpr int kPhaseDifferentiation = 0;
 constexpr int kPhaseProliferation = 1;
-constexpr int kPhaseMigration = 2;  // + substep (at most 200 jumps a day)
+constexpr int kPhaseMigration = 2;
 constexpr int kPhaseColourOrder = 250;
 
 bool cell_space(std::uint8_t label) {
@@ -126,9 +127,11 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
   sites_.shrink_to_fit();
   phenotype_.assign(ne, kNoStimulus);
 
-  // Blocks of block_elements_^3 elements, 8 colours by block parity: two blocks of one colour are
-  // separated by a whole block (>= 2 sites), so their one-site halos never overlap.
-  block_elements_ = (k_ >= 2) ? 1 : 2;
+  // Blocks of block_elements_^3 elements, 8 colours by block parity. A cell of a block reaches at
+  // most J = max(1, jumps a day) sites beyond it (a daughter: 1), so with a block edge B >= 2J sites
+  // two blocks of one colour (a whole block apart) never touch the same site.
+  const int reach = std::max(1, options_.enable_migration ? jumps_per_day_ : 1);
+  block_elements_ = (2 * reach + k_ - 1) / k_;
   const int b = block_elements_;
   blocks_ = core::Grid3{(elements_.nx + b - 1) / b, (elements_.ny + b - 1) / b,
                         (elements_.nz + b - 1) / b, elements_.h * b, elements_.origin};
@@ -268,7 +271,7 @@ void RegenerationModel::for_each_block_coloured(int day, int phase, PerBlock&& p
     for (int c : order) {
       const auto& list = colour_blocks_[c];
       const std::int64_t n = std::int64_t(list.size());
-#pragma omp for schedule(dynamic, 16)
+#pragma omp for schedule(dynamic, 2)
       for (std::int64_t i = 0; i < n; ++i) per_block(list[std::size_t(i)], scratch);
     }
   }
@@ -385,49 +388,52 @@ void RegenerationModel::refresh_surface_bits() {
     }
 }
 
-void RegenerationModel::migrate_block(std::uint32_t b, int day, int substep, Scratch& sc) {
+void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
   auto& list = sc.list;
   list.clear();
-  const auto want = std::uint8_t(substep);  // jumps already done today
   for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x) {
     const std::uint32_t e = block_elem_list_[x];
     for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
       const std::uint32_t s = sites_[i];
-      if (cell_[s] == std::uint8_t(Cell::kMsc) && mark_[s] == want) list.push_back(s);
+      if (cell_[s] == std::uint8_t(Cell::kMsc) && mark_[s] == 0) list.push_back(s);
     }
   }
   if (list.empty()) return;
-  core::Rng rng(options_.seed, stream_id(day, kPhaseMigration + substep, b));
-  // Random order within the block, so that a scan direction gives no drift in crowded regions.
+  core::Rng rng(options_.seed, stream_id(day, kPhaseMigration, b));
+  // Random sequential update: the block's MSCs in random order, each making all its jumps.
   for (std::size_t i = list.size(); i > 1; --i) std::swap(list[i - 1], list[rng.below(std::uint32_t(i))]);
   const bool guided = options_.surface_guided_migration;
   const bool exits = options_.remove_cells_leaving_tissue;
-  const auto done = std::uint8_t(substep + 1);
-  for (const std::uint32_t s : list) {
-    std::uint32_t target[12];
-    int n = 0;
-    const std::uint16_t bits = nbr_[s];
-    for (int d = 0; d < 6; ++d) {
-      if (bits & (1u << d)) {
-        const auto q = std::uint32_t(std::int64_t(s) + offset_[d]);
-        if (cell_[q] == 0 && (!guided || (nbr_[q] & kSurfaceBit))) target[n++] = q;
-      } else if (exits && (bits & (1u << (kExitShift + d)))) {
-        target[n++] = std::numeric_limits<std::uint32_t>::max();  // leaves the tissue region
+  constexpr std::uint32_t kOut = std::numeric_limits<std::uint32_t>::max();
+  for (std::uint32_t s : list) {
+    bool removed = false;
+    for (int jump = 0; jump < jumps_per_day_; ++jump) {
+      std::uint32_t target[12];
+      int n = 0;
+      const std::uint16_t bits = nbr_[s];
+      for (int d = 0; d < 6; ++d) {
+        if (bits & (1u << d)) {
+          const auto q = std::uint32_t(std::int64_t(s) + offset_[d]);
+          if (cell_[q] == 0 && (!guided || (nbr_[q] & kSurfaceBit))) target[n++] = q;
+        } else if (exits && (bits & (1u << (kExitShift + d)))) {
+          target[n++] = kOut;  // leaves the tissue region
+        }
       }
+      // Nothing around this cell changes while it walks, so a blocked cell stays blocked today.
+      if (n == 0) break;
+      const std::uint32_t q = target[n == 1 ? 0 : rng.below(std::uint32_t(n))];
+      const std::uint8_t a = age_[s];
+      cell_[s] = 0;
+      age_[s] = 0;
+      if (q == kOut) {
+        removed = true;
+        break;
+      }
+      cell_[q] = std::uint8_t(Cell::kMsc);
+      age_[q] = a;
+      s = q;
     }
-    if (n == 0) {
-      mark_[s] = done;
-      continue;
-    }
-    const std::uint32_t q = target[n == 1 ? 0 : rng.below(std::uint32_t(n))];
-    const std::uint8_t a = age_[s];
-    cell_[s] = 0;
-    age_[s] = 0;
-    mark_[s] = 0;
-    if (q == std::numeric_limits<std::uint32_t>::max()) continue;  // removed
-    cell_[q] = std::uint8_t(Cell::kMsc);
-    age_[q] = a;
-    mark_[q] = done;
+    if (!removed) mark_[s] = kMigrated;
   }
 }
 
@@ -475,13 +481,12 @@ void RegenerationModel::step(int day, std::span<const float> stimulus_per_elemen
         proliferate(block_elem_list_[x], day, sc);
     });
   }
-  // 3. MSC migration: jumps_per_day sub-steps of one jump each.
+  // 3. MSC migration: each MSC that has not acted makes up to jumps_per_day jumps.
   if (options_.enable_migration && jumps_per_day_ > 0) {
     if (options_.surface_guided_migration) refresh_surface_bits();
-    for (int sub = 0; sub < jumps_per_day_; ++sub)
-      for_each_block_coloured(day, kPhaseMigration + sub, [&](std::uint32_t b, Scratch& sc) {
-        migrate_block(b, day, sub, sc);
-      });
+    for_each_block_coloured(day, kPhaseMigration, [&](std::uint32_t b, Scratch& sc) {
+      migrate_block(b, day, sc);
+    });
   }
   // 4.-5. Material update and ageing.
   end_of_day();

@@ -11,9 +11,14 @@
 /// outside the tissue region.
 ///
 /// Determinism: every random decision comes from a core::Rng stream whose id is derived from
-/// (day, phase, block); blocks (k >= 2: one element; k = 1: 2x2x2 elements) are processed in eight
-/// colours so that two blocks processed at once never touch the same site. Results depend on the seed
-/// only, never on the thread count.
+/// (day, phase, element or block). Blocks of whole elements, at least 2 x jumps_per_day sites on an
+/// edge, are processed in eight colours (block parity) so that two blocks processed at once never
+/// touch the same site; inside a block the order is fixed or drawn from the block's stream. Results
+/// depend on the seed only, never on the thread count.
+///
+/// Update order: a cell acts at most once a day (differentiates, dies, divides, is born or migrates).
+/// Migration is a random sequential update: per block, the MSCs in random order, each making its
+/// jumps_per_day jumps to random free face neighbours before the next one moves.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -113,7 +118,7 @@ class RegenerationModel {
   void for_each_block_coloured(int day, int phase, PerBlock&& per_block);
   void differentiate_and_die(std::uint32_t element, int day, Scratch& scratch);
   void proliferate(std::uint32_t element, int day, Scratch& scratch);
-  void migrate_block(std::uint32_t block, int day, int substep, Scratch& scratch);
+  void migrate_block(std::uint32_t block, int day, Scratch& scratch);
   bool touches_surface_now(std::size_t site) const;
   void refresh_surface_bits();
   void end_of_day();
@@ -132,7 +137,7 @@ class RegenerationModel {
   std::size_t scaffold_sites_ = 0;
   std::vector<std::uint8_t> cell_;
   std::vector<std::uint8_t> age_;
-  std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1..jumps migration jumps done, 255 acted
+  std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1 migrated, 255 acted otherwise
   std::vector<std::uint8_t> tissue_;
   std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 solid, 13 surface now
 
