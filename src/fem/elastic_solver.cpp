@@ -1,0 +1,823 @@
+#include "fem/elastic_solver.hpp"
+
+#include <omp.h>
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "fem/hex8.hpp"
+
+namespace fgs::fem {
+namespace {
+
+using hex8::Matrix24;
+using hex8::Vector24;
+using Vec = std::vector<double>;
+
+int resolve_threads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Deterministic vector kernels: fixed chunks, partial sums added in chunk order.
+constexpr std::size_t kChunk = 8192;
+
+double dot(const Vec& a, const Vec& b, int nt) {
+  const std::size_t n = a.size(), nchunks = (n + kChunk - 1) / kChunk;
+  std::vector<double> part(nchunks, 0.0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(nchunks); ++c) {
+    const std::size_t lo = std::size_t(c) * kChunk, hi = std::min(n, lo + kChunk);
+    double s = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) s += a[i] * b[i];
+    part[std::size_t(c)] = s;
+  }
+  double s = 0.0;
+  for (double p : part) s += p;
+  return s;
+}
+
+// y = a*x + b*y
+void axpby(double a, const Vec& x, double b, Vec& y, int nt) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(x.size()); ++i) y[i] = a * x[i] + b * y[i];
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Unconstrained matrix-free fine operator pieces.
+struct StackedUnit {
+  Eigen::Matrix<double, 48, 24> k;  // [K_lambda; K_mu]
+  StackedUnit() {
+    k.topRows<24>() = hex8::unit_lambda_stiffness();
+    k.bottomRows<24>() = hex8::unit_mu_stiffness();
+  }
+};
+const Eigen::Matrix<double, 48, 24>& stacked_unit() {
+  static const StackedUnit s;
+  return s.k;
+}
+
+// Local node offsets of an element in a node grid with nx1 x ny1 nodes per plane.
+std::array<std::size_t, 8> node_offsets(std::size_t nx1, std::size_t ny1) {
+  std::array<std::size_t, 8> off{};
+  for (int a = 0; a < 8; ++a) {
+    const auto c = hex8::corner(a);
+    off[a] = std::size_t(c[0]) + nx1 * (std::size_t(c[1]) + ny1 * std::size_t(c[2]));
+  }
+  return off;
+}
+
+// Trilinear prolongation weights inside one coarse cell: W_c(a, A) for child c (fine element at offset
+// c in {0,1}^3 inside the coarse element), fine local node a, coarse local node A. As G_c = W_c (x) I3.
+Matrix24 child_prolongation(int child) {
+  const auto c = hex8::corner(child);
+  Matrix24 g = Matrix24::Zero();
+  for (int a = 0; a < 8; ++a) {
+    const auto ca = hex8::corner(a);
+    for (int A = 0; A < 8; ++A) {
+      const auto cA = hex8::corner(A);
+      double w = 1.0;
+      for (int d = 0; d < 3; ++d) {
+        const int p = c[d] + ca[d];  // fine position 0, 1, 2 inside the coarse cell
+        w *= p == 1 ? 0.5 : ((p == 0) == (cA[d] == 0) ? 1.0 : 0.0);
+      }
+      if (w != 0.0)
+        for (int d = 0; d < 3; ++d) g(3 * a + d, 3 * A + d) = w;
+    }
+  }
+  return g;
+}
+
+struct ChildTables {
+  std::array<Matrix24, 8> g, lam, mu;  // G_c and G_c^T K_unit G_c
+  ChildTables() {
+    for (int c = 0; c < 8; ++c) {
+      g[c] = child_prolongation(c);
+      lam[c] = g[c].transpose() * hex8::unit_lambda_stiffness() * g[c];
+      mu[c] = g[c].transpose() * hex8::unit_mu_stiffness() * g[c];
+    }
+  }
+};
+const ChildTables& child_tables() {
+  static const ChildTables t;
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// One level of the hierarchy. Level 0 is matrix-free (hlam, hmu per active element); coarser levels
+// store a dense 24x24 matrix per active element. All vectors live on the full node grid (3 per node)
+// and are 0 on non-free dofs.
+struct Level {
+  int nx = 0, ny = 0, nz = 0;                  // elements
+  std::size_t nx1 = 0, ny1 = 0, nz1 = 0;        // nodes per direction
+  std::size_t ndof = 0;                         // 3 * nodes
+  std::vector<std::uint32_t> elems;             // active element flat indices, increasing
+  std::vector<std::uint32_t> base;              // node index of local node 0, per active element
+  std::vector<std::size_t> slab;                // elems offsets per element layer k (nz + 1)
+  bool matrix_free = false;
+  std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per active element
+  std::vector<double> ke;                       // coarse: 576 per active element (column-major)
+  std::vector<std::uint8_t> free;               // per dof
+  std::vector<double> inv_diag;                 // per dof (0 on non-free)
+  std::size_t free_count = 0;
+  double lmax = 1.0;                            // estimate of lambda_max(D^-1 A)
+  mutable Vec x, b, r, d, t;                    // work vectors
+
+  std::size_t bytes() const {
+    return elems.capacity() * 4 + base.capacity() * 4 + slab.capacity() * 8 + (hlam.capacity() + hmu.capacity()) * 8 +
+           ke.capacity() * 8 + free.capacity() + inv_diag.capacity() * 8 +
+           (x.capacity() + b.capacity() + r.capacity() + d.capacity() + t.capacity()) * 8;
+  }
+  std::size_t node_base(std::uint32_t e) const {
+    const std::size_t i = e % std::uint32_t(nx), rest = e / std::uint32_t(nx);
+    const std::size_t j = rest % std::size_t(ny), k = rest / std::size_t(ny);
+    return i + nx1 * (j + ny1 * k);
+  }
+};
+
+void set_grid(Level& L, int nx, int ny, int nz) {
+  L.nx = nx, L.ny = ny, L.nz = nz;
+  L.nx1 = std::size_t(nx) + 1, L.ny1 = std::size_t(ny) + 1, L.nz1 = std::size_t(nz) + 1;
+  L.ndof = 3 * L.nx1 * L.ny1 * L.nz1;
+}
+
+void build_slabs(Level& L) {
+  L.slab.assign(std::size_t(L.nz) + 1, 0);
+  const std::size_t per_layer = std::size_t(L.nx) * std::size_t(L.ny);
+  std::size_t p = 0;
+  for (int k = 0; k <= L.nz; ++k) {
+    while (p < L.elems.size() && L.elems[p] / per_layer < std::size_t(k)) ++p;
+    L.slab[std::size_t(k)] = p;
+  }
+  L.slab[std::size_t(L.nz)] = L.elems.size();
+  L.base.resize(L.elems.size());
+  for (std::size_t q = 0; q < L.elems.size(); ++q) L.base[q] = std::uint32_t(L.node_base(L.elems[q]));
+}
+
+// Runs body(element position, node base) over active elements in two phases of alternating element
+// layers, so concurrently processed elements never share a node and every node accumulates its
+// contributions in the same order for any thread count.
+template <class Body>
+void for_elements_colored(const Level& L, int nt, Body&& body) {
+  for (int phase = 0; phase < 2; ++phase) {
+    const int layers = (L.nz - phase + 1) / 2;
+#pragma omp parallel for schedule(static, 1) num_threads(nt)
+    for (int q = 0; q < layers; ++q) {
+      const int k = phase + 2 * q;
+      for (std::size_t p = L.slab[std::size_t(k)]; p < L.slab[std::size_t(k) + 1]; ++p)
+        body(p, L.node_base(L.elems[p]));
+    }
+  }
+}
+
+// Element kernels over a range of active elements, compiled for AVX2/FMA and a generic target (runtime
+// dispatch); plain loops so the compiler vectorises the fixed-size products.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define FGS_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define FGS_CLONES
+#endif
+
+// y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1); k48 = [K_lambda; K_mu] column-major.
+FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* hl,
+                            const double* hm, const double* k48, const std::size_t* off, const double* x,
+                            double* y) {
+  for (std::size_t p = p0; p < p1; ++p) {
+    double xe[24], t[48];
+    const std::size_t n0 = base[p];
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * (n0 + off[a]) + c];
+    for (int r = 0; r < 48; ++r) t[r] = 0.0;
+    for (int c = 0; c < 24; ++c) {
+      const double v = xe[c];
+      for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * v;
+    }
+    const double l = hl[p], m = hm[p];
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) y[3 * (n0 + off[a]) + c] += l * t[3 * a + c] + m * t[24 + 3 * a + c];
+  }
+}
+
+// y += sum_e K_e x_e for positions [p0, p1); ke: 576 per element, column-major.
+FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* ke,
+                              const std::size_t* off, const double* x, double* y) {
+  for (std::size_t p = p0; p < p1; ++p) {
+    double xe[24], t[24];
+    const std::size_t n0 = base[p];
+    const double* k = ke + 576 * p;
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * (n0 + off[a]) + c];
+    for (int r = 0; r < 24; ++r) t[r] = 0.0;
+    for (int c = 0; c < 24; ++c) {
+      const double v = xe[c];
+      for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * v;
+    }
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) y[3 * (n0 + off[a]) + c] += t[3 * a + c];
+  }
+}
+
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere. Two phases of
+// alternating element layers: concurrently processed layers share no node, and every node sums its
+// element contributions in the same order whatever the thread count.
+void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
+  y.resize(L.ndof);
+  const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
+  const auto off = node_offsets(L.nx1, L.ny1);
+  const double* k48 = stacked_unit().data();
+#pragma omp parallel num_threads(nt)
+  {
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) y[i] = 0.0;
+    for (int phase = 0; phase < 2; ++phase) {
+      const int layers = (L.nz - phase + 1) / 2;
+#pragma omp for schedule(static, 1)
+      for (int q = 0; q < layers; ++q) {
+        const std::size_t k = std::size_t(phase + 2 * q);
+        if (L.matrix_free)
+          fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48, off.data(),
+                      x.data(), y.data());
+        else
+          coarse_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.ke.data(), off.data(), x.data(), y.data());
+      }
+    }
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i)
+      if (!L.free[i]) y[i] = 0.0;
+  }
+}
+
+// Element matrix of level-0 active element p, with rows/columns of non-free dofs zeroed.
+Matrix24 fine_element_matrix(const Level& L, std::size_t p, std::size_t n0) {
+  Matrix24 k = L.hlam[p] * hex8::unit_lambda_stiffness() + L.hmu[p] * hex8::unit_mu_stiffness();
+  const auto off = node_offsets(L.nx1, L.ny1);
+  for (int a = 0; a < 8; ++a)
+    for (int c = 0; c < 3; ++c)
+      if (!L.free[3 * (n0 + off[a]) + c]) {
+        k.row(3 * a + c).setZero();
+        k.col(3 * a + c).setZero();
+      }
+  return k;
+}
+
+// Diagonal of the level operator, inverted on free dofs; free mask for coarse levels (diag > 0).
+void build_diagonal(Level& L, int nt, bool set_free) {
+  Vec diag(L.ndof, 0.0);
+  const auto off = node_offsets(L.nx1, L.ny1);
+  const Matrix24& kl = hex8::unit_lambda_stiffness();
+  const Matrix24& km = hex8::unit_mu_stiffness();
+  for_elements_colored(L, nt, [&](std::size_t p, std::size_t n0) {
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) {
+        const int l = 3 * a + c;
+        const double v = L.matrix_free ? L.hlam[p] * kl(l, l) + L.hmu[p] * km(l, l)
+                                       : L.ke[576 * p + std::size_t(l) * 24 + std::size_t(l)];
+        diag[3 * (n0 + off[a]) + c] += v;
+      }
+  });
+  if (set_free) {
+    // Relative threshold guards against round-off residue on dofs that only see eliminated fine dofs.
+    double dmax = 0.0;
+    for (double v : diag) dmax = std::max(dmax, v);
+    L.free.assign(L.ndof, 0);
+    for (std::size_t i = 0; i < L.ndof; ++i) L.free[i] = diag[i] > 1e-14 * dmax;
+  }
+  L.inv_diag.assign(L.ndof, 0.0);
+  L.free_count = 0;
+  for (std::size_t i = 0; i < L.ndof; ++i)
+    if (L.free[i] && diag[i] > 0.0) {
+      L.inv_diag[i] = 1.0 / diag[i];
+      ++L.free_count;
+    } else {
+      L.free[i] = 0;
+    }
+}
+
+// Galerkin coarse level from fine level F (coarsened by 2 in every direction, rounded up).
+Level coarsen(const Level& F, int nt) {
+  Level C;
+  set_grid(C, (F.nx + 1) / 2, (F.ny + 1) / 2, (F.nz + 1) / 2);
+  // Map fine element flat index -> active position.
+  std::vector<std::int32_t> pos(std::size_t(F.nx) * std::size_t(F.ny) * std::size_t(F.nz), -1);
+  for (std::size_t p = 0; p < F.elems.size(); ++p) pos[F.elems[p]] = std::int32_t(p);
+  auto fine_pos = [&](int i, int j, int k) -> std::int32_t {
+    if (i >= F.nx || j >= F.ny || k >= F.nz) return -1;
+    return pos[std::size_t(i) + std::size_t(F.nx) * (std::size_t(j) + std::size_t(F.ny) * std::size_t(k))];
+  };
+  for (int K = 0; K < C.nz; ++K)
+    for (int J = 0; J < C.ny; ++J)
+      for (int I = 0; I < C.nx; ++I) {
+        bool any = false;
+        for (int c = 0; c < 8 && !any; ++c) {
+          const auto o = hex8::corner(c);
+          any = fine_pos(2 * I + o[0], 2 * J + o[1], 2 * K + o[2]) >= 0;
+        }
+        if (any) C.elems.push_back(std::uint32_t(I + C.nx * (J + C.ny * K)));
+      }
+  build_slabs(C);
+  C.ke.assign(576 * C.elems.size(), 0.0);
+  const auto& tab = child_tables();
+  const auto foff = node_offsets(F.nx1, F.ny1);
+#pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
+  for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(C.elems.size()); ++q) {
+    const std::uint32_t e = C.elems[std::size_t(q)];
+    const int I = int(e % std::uint32_t(C.nx)), J = int((e / std::uint32_t(C.nx)) % std::uint32_t(C.ny)),
+              K = int(e / (std::uint32_t(C.nx) * std::uint32_t(C.ny)));
+    Eigen::Map<Matrix24> kc(&C.ke[576 * std::size_t(q)]);
+    for (int c = 0; c < 8; ++c) {
+      const auto o = hex8::corner(c);
+      const std::int32_t p = fine_pos(2 * I + o[0], 2 * J + o[1], 2 * K + o[2]);
+      if (p < 0) continue;
+      const std::size_t n0 = F.node_base(F.elems[std::size_t(p)]);
+      if (F.matrix_free) {
+        bool all_free = true;
+        for (int a = 0; a < 8 && all_free; ++a)
+          for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * (n0 + foff[a]) + d];
+        if (all_free) {
+          kc.noalias() += F.hlam[std::size_t(p)] * tab.lam[c] + F.hmu[std::size_t(p)] * tab.mu[c];
+        } else {
+          const Matrix24 kf = fine_element_matrix(F, std::size_t(p), n0);
+          kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
+        }
+      } else {
+        const Eigen::Map<const Matrix24> kf(&F.ke[576 * std::size_t(p)]);
+        const Matrix24 t = kf * tab.g[c];
+        kc.noalias() += tab.g[c].transpose() * t;
+      }
+    }
+    kc = 0.5 * (kc + kc.transpose()).eval();
+  }
+  build_diagonal(C, nt, true);
+  return C;
+}
+
+// xf += P xc (masked by F.free); trilinear, fine node i at coarse position i/2.
+void prolong_add(const Level& F, const Level& C, const Vec& xc, Vec& xf, int nt) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::ptrdiff_t k = 0; k < std::ptrdiff_t(F.nz1); ++k) {
+    const std::size_t K0 = std::size_t(k) / 2, K1 = K0 + (k & 1);
+    const double wk = (k & 1) ? 0.5 : 1.0;
+    for (std::size_t j = 0; j < F.ny1; ++j) {
+      const std::size_t J0 = j / 2, J1 = J0 + (j & 1);
+      const double wj = (j & 1) ? 0.5 : 1.0;
+      for (std::size_t i = 0; i < F.nx1; ++i) {
+        const std::size_t I0 = i / 2, I1 = I0 + (i & 1);
+        const double wi = (i & 1) ? 0.5 : 1.0;
+        const std::size_t nf = i + F.nx1 * (j + F.ny1 * std::size_t(k));
+        double s[3] = {0.0, 0.0, 0.0};
+        const std::size_t Is[2] = {I0, I1}, Js[2] = {J0, J1}, Ks[2] = {K0, K1};
+        const int ni = (i & 1) ? 2 : 1, nj = (j & 1) ? 2 : 1, nk = (k & 1) ? 2 : 1;
+        for (int c = 0; c < nk; ++c)
+          for (int b = 0; b < nj; ++b)
+            for (int a = 0; a < ni; ++a) {
+              const std::size_t nc = Is[a] + C.nx1 * (Js[b] + C.ny1 * Ks[c]);
+              for (int d = 0; d < 3; ++d) s[d] += xc[3 * nc + d];
+            }
+        const double w = wi * wj * wk;
+        for (int d = 0; d < 3; ++d)
+          if (F.free[3 * nf + d]) xf[3 * nf + d] += w * s[d];
+      }
+    }
+  }
+}
+
+// rc = P^T rf (rf is 0 on non-free fine dofs); masked by C.free.
+void restrict_to(const Level& F, const Level& C, const Vec& rf, Vec& rc, int nt) {
+  rc.resize(C.ndof);
+  const double w1[3] = {0.5, 1.0, 0.5};
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::ptrdiff_t K = 0; K < std::ptrdiff_t(C.nz1); ++K)
+    for (std::size_t J = 0; J < C.ny1; ++J)
+      for (std::size_t I = 0; I < C.nx1; ++I) {
+        double s[3] = {0.0, 0.0, 0.0};
+        for (int c = -1; c <= 1; ++c) {
+          const std::ptrdiff_t k = 2 * K + c;
+          if (k < 0 || k >= std::ptrdiff_t(F.nz1)) continue;
+          for (int b = -1; b <= 1; ++b) {
+            const std::ptrdiff_t j = 2 * std::ptrdiff_t(J) + b;
+            if (j < 0 || j >= std::ptrdiff_t(F.ny1)) continue;
+            for (int a = -1; a <= 1; ++a) {
+              const std::ptrdiff_t i = 2 * std::ptrdiff_t(I) + a;
+              if (i < 0 || i >= std::ptrdiff_t(F.nx1)) continue;
+              const double w = w1[a + 1] * w1[b + 1] * w1[c + 1];
+              const std::size_t nf = std::size_t(i) + F.nx1 * (std::size_t(j) + F.ny1 * std::size_t(k));
+              for (int d = 0; d < 3; ++d) s[d] += w * rf[3 * nf + d];
+            }
+          }
+        }
+        const std::size_t nc = I + C.nx1 * (J + C.ny1 * std::size_t(K));
+        for (int d = 0; d < 3; ++d) rc[3 * nc + d] = C.free[3 * nc + d] ? s[d] : 0.0;
+      }
+}
+
+// Deterministic pseudo-random value in [-1, 1) for index i (splitmix64).
+double hash_unit(std::uint64_t i) {
+  std::uint64_t z = i + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return double(z >> 11) * (2.0 / 9007199254740992.0) - 1.0;
+}
+
+// Largest eigenvalue of D^-1 A by Lanczos (from Jacobi-PCG coefficients), a few steps.
+double estimate_lmax(const Level& L, int nt, int steps = 12) {
+  Vec b(L.ndof), x(L.ndof, 0.0), r, z(L.ndof), p, q;
+  for (std::size_t i = 0; i < L.ndof; ++i) b[i] = L.free[i] ? hash_unit(i) : 0.0;
+  r = b;
+  for (std::size_t i = 0; i < L.ndof; ++i) z[i] = L.inv_diag[i] * r[i];
+  p = z;
+  double rz = dot(r, z, nt);
+  std::vector<double> alpha, beta;
+  for (int it = 0; it < steps && rz > 0.0; ++it) {
+    level_apply(L, p, q, nt);
+    const double pq = dot(p, q, nt);
+    if (!(pq > 0.0)) break;
+    const double a = rz / pq;
+    alpha.push_back(a);
+    axpby(-a, q, 1.0, r, nt);
+    for (std::size_t i = 0; i < L.ndof; ++i) z[i] = L.inv_diag[i] * r[i];
+    const double rz_new = dot(r, z, nt);
+    const double bt = rz_new / rz;
+    beta.push_back(bt);
+    rz = rz_new;
+    axpby(1.0, z, bt, p, nt);
+  }
+  const int m = int(alpha.size());
+  if (m == 0) return 1.0;
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(m, m);
+  for (int i = 0; i < m; ++i) {
+    t(i, i) = 1.0 / alpha[i] + (i > 0 ? beta[i - 1] / alpha[i - 1] : 0.0);
+    if (i + 1 < m) t(i, i + 1) = t(i + 1, i) = std::sqrt(beta[i]) / alpha[i];
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(t, Eigen::EigenvaluesOnly);
+  return eig.eigenvalues()(m - 1);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+void SolverOptions::validate() const {
+  auto fail = [](const char* key, double v, const char* rule) {
+    throw core::InputError("SolverOptions", key, std::to_string(v), rule);
+  };
+  if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0))
+    fail("relative_tolerance", relative_tolerance, "must be in (0, 1)");
+  if (max_iterations < 1) fail("max_iterations", max_iterations, "must be >= 1");
+  if (threads < 0) fail("threads", threads, "must be >= 0 (0 = default)");
+  if (coarse_max_dofs < 1) fail("coarse_max_dofs", coarse_max_dofs, "must be >= 1");
+  if (smoother_degree < 1 || smoother_degree > 8) fail("smoother_degree", smoother_degree, "must be in [1, 8]");
+  if (!(smoother_range > 1.0)) fail("smoother_range", smoother_range, "must be > 1");
+}
+
+void validate_problem(const ElasticProblem& pb) {
+  const auto& g = pb.grid;
+  auto fail = [](const std::string& key, const std::string& v, const char* rule) {
+    throw core::InputError("ElasticProblem", key, v, rule);
+  };
+  if (g.nx < 1 || g.ny < 1 || g.nz < 1)
+    fail("grid", std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" + std::to_string(g.nz),
+         "every dimension must be >= 1");
+  if (!(g.h > 0.0) || !std::isfinite(g.h)) fail("grid.h", std::to_string(g.h), "must be > 0");
+  if (num_nodes(g) >= (std::size_t(1) << 32)) fail("grid", std::to_string(num_nodes(g)), "too many nodes (>= 2^32)");
+  const std::size_t ne = g.size(), nn = num_nodes(g);
+  if (pb.youngs_MPa.size() != ne) fail("youngs_MPa", std::to_string(pb.youngs_MPa.size()), "size must be nx*ny*nz");
+  if (pb.poisson.size() != ne) fail("poisson", std::to_string(pb.poisson.size()), "size must be nx*ny*nz");
+  if (pb.fixed.size() != nn) fail("fixed", std::to_string(pb.fixed.size()), "size must be the node count");
+  if (pb.force_N.size() != 3 * nn) fail("force_N", std::to_string(pb.force_N.size()), "size must be 3 x nodes");
+  for (std::size_t e = 0; e < ne; ++e) {
+    const float E = pb.youngs_MPa[e], nu = pb.poisson[e];
+    if (!(E >= 0.0f) || !std::isfinite(E))
+      fail("youngs_MPa[" + std::to_string(e) + "]", std::to_string(E), "must be finite and >= 0");
+    if (E > 0.0f && !(nu >= 0.0f && nu < 0.5f))
+      fail("poisson[" + std::to_string(e) + "]", std::to_string(nu), "must be in [0, 0.5)");
+  }
+  for (std::size_t i = 0; i < 3 * nn; ++i)
+    if (!std::isfinite(pb.force_N[i])) fail("force_N[" + std::to_string(i) + "]", "non-finite", "must be finite");
+}
+
+std::vector<double> apply_stiffness(const ElasticProblem& pb, const std::vector<double>& u, int threads) {
+  validate_problem(pb);
+  const int nt = resolve_threads(threads);
+  Level L;
+  set_grid(L, pb.grid.nx, pb.grid.ny, pb.grid.nz);
+  if (u.size() != L.ndof) throw std::invalid_argument("apply_stiffness: u must have 3 x num_nodes entries");
+  L.matrix_free = true;
+  for (std::size_t e = 0; e < pb.grid.size(); ++e)
+    if (pb.youngs_MPa[e] > 0.0f) {
+      L.elems.push_back(std::uint32_t(e));
+      L.hlam.push_back(pb.grid.h * hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]));
+      L.hmu.push_back(pb.grid.h * hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]));
+    }
+  build_slabs(L);
+  L.free.assign(L.ndof, 1);
+  Vec y;
+  level_apply(L, u, y, nt);
+  return y;
+}
+
+PcgResult pcg(const LinearMap& op, const LinearMap& prec, const std::vector<double>& b, std::vector<double>& x,
+              double rtol, int max_iterations, int threads) {
+  const int nt = resolve_threads(threads);
+  const std::size_t n = b.size();
+  x.resize(n, 0.0);
+  PcgResult res;
+  const double bnorm = std::sqrt(dot(b, b, nt));
+  if (bnorm == 0.0) {
+    std::fill(x.begin(), x.end(), 0.0);
+    res.status = core::SolveStatus::kConverged;
+    return res;
+  }
+  Vec r, z, p, q;
+  op(x, q);
+  r = b;
+  axpby(-1.0, q, 1.0, r, nt);
+  double rnorm = std::sqrt(dot(r, r, nt));
+  res.relative_residual = rnorm / bnorm;
+  if (rnorm <= rtol * bnorm) {
+    res.status = core::SolveStatus::kConverged;
+    return res;
+  }
+  prec(r, z);
+  p = z;
+  double rz = dot(r, z, nt);
+  for (int it = 1; it <= max_iterations; ++it) {
+    op(p, q);
+    const double pq = dot(p, q, nt);
+    if (!(pq > 0.0) || !(rz > 0.0)) {
+      res.status = core::SolveStatus::kInfeasible;
+      res.iterations = it - 1;
+      return res;
+    }
+    const double alpha = rz / pq;
+    axpby(alpha, p, 1.0, x, nt);
+    axpby(-alpha, q, 1.0, r, nt);
+    rnorm = std::sqrt(dot(r, r, nt));
+    res.iterations = it;
+    res.relative_residual = rnorm / bnorm;
+    if (rnorm <= rtol * bnorm) {
+      res.status = core::SolveStatus::kConverged;
+      return res;
+    }
+    prec(r, z);
+    const double rz_new = dot(r, z, nt);
+    const double beta = rz_new / rz;
+    rz = rz_new;
+    axpby(1.0, z, beta, p, nt);
+  }
+  res.status = core::SolveStatus::kNotConverged;
+  return res;
+}
+
+// ---------------------------------------------------------------------------------------------------
+struct ElasticSolver::Impl {
+  SolverOptions opt;
+  int nt = 1;
+  double h = 0.0;
+  std::vector<Level> levels;  // levels[0] = fine
+  Vec force;                  // masked right-hand side
+  using Cholmod = Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>;
+  std::unique_ptr<Cholmod> coarse;
+  std::vector<std::int64_t> coarse_index;  // coarsest dof -> compact index or -1
+  mutable Eigen::VectorXd cb, cx;
+  std::size_t coarse_bytes = 0;
+  bool coarse_ok = true;
+  double setup_s = 0.0;
+
+  void build(const ElasticProblem& pb) {
+    const auto t0 = std::chrono::steady_clock::now();
+    h = pb.grid.h;
+    Level L;
+    set_grid(L, pb.grid.nx, pb.grid.ny, pb.grid.nz);
+    L.matrix_free = true;
+    for (std::size_t e = 0; e < pb.grid.size(); ++e)
+      if (pb.youngs_MPa[e] > 0.0f) {
+        L.elems.push_back(std::uint32_t(e));
+        L.hlam.push_back(h * hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]));
+        L.hmu.push_back(h * hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]));
+      }
+    build_slabs(L);
+    // Free dofs: not fixed, on a node of an active element.
+    std::vector<std::uint8_t> node_active(L.ndof / 3, 0);
+    const auto off = node_offsets(L.nx1, L.ny1);
+    for (std::uint32_t e : L.elems) {
+      const std::size_t n0 = L.node_base(e);
+      for (int a = 0; a < 8; ++a) node_active[n0 + off[a]] = 1;
+    }
+    L.free.assign(L.ndof, 0);
+    for (std::size_t n = 0; n < node_active.size(); ++n)
+      for (int c = 0; c < 3; ++c) L.free[3 * n + c] = node_active[n] && !((pb.fixed[n] >> c) & 1);
+    build_diagonal(L, nt, false);
+    force.assign(L.ndof, 0.0);
+    for (std::size_t i = 0; i < L.ndof; ++i) force[i] = L.free[i] ? pb.force_N[i] : 0.0;
+    levels.push_back(std::move(L));
+
+    if (opt.preconditioner == Preconditioner::kMultigrid) {
+      while (levels.back().free_count > std::size_t(opt.coarse_max_dofs) && levels.size() < 16) {
+        const Level& F = levels.back();
+        if (F.nx == 1 && F.ny == 1 && F.nz == 1) break;
+        Level C = coarsen(F, nt);
+        levels.push_back(std::move(C));
+      }
+      for (std::size_t l = 0; l + 1 < levels.size(); ++l) levels[l].lmax = estimate_lmax(levels[l], nt);
+      factor_coarsest();
+      for (auto& lv : levels) {
+        lv.x.resize(lv.ndof), lv.b.resize(lv.ndof), lv.r.resize(lv.ndof);
+        if (&lv != &levels.back()) lv.d.resize(lv.ndof), lv.t.resize(lv.ndof);
+      }
+    }
+    setup_s = seconds_since(t0);
+  }
+
+  void factor_coarsest() {
+    Level& L = levels.back();
+    if (L.matrix_free && levels.size() == 1) {
+      // The fine level is small enough: form its element matrices for the direct solve.
+      L.ke.resize(576 * L.elems.size());
+      for (std::size_t p = 0; p < L.elems.size(); ++p)
+        Eigen::Map<Matrix24>(&L.ke[576 * p]) = fine_element_matrix(L, p, L.node_base(L.elems[p]));
+    }
+    coarse_index.assign(L.ndof, -1);
+    std::int64_t m = 0;
+    for (std::size_t i = 0; i < L.ndof; ++i)
+      if (L.free[i]) coarse_index[i] = m++;
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(L.elems.size() * 300 + std::size_t(m));
+    const auto off = node_offsets(L.nx1, L.ny1);
+    for (std::size_t p = 0; p < L.elems.size(); ++p) {
+      const std::size_t n0 = L.node_base(L.elems[p]);
+      const Eigen::Map<const Matrix24> ke(&L.ke[576 * p]);
+      std::array<std::int64_t, 24> id;
+      for (int a = 0; a < 8; ++a)
+        for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * (n0 + off[a]) + c];
+      for (int bcol = 0; bcol < 24; ++bcol)
+        for (int arow = 0; arow < 24; ++arow)
+          if (id[arow] >= 0 && id[bcol] >= 0 && id[arow] >= id[bcol] && ke(arow, bcol) != 0.0)
+            trip.emplace_back(int(id[arow]), int(id[bcol]), ke(arow, bcol));
+    }
+    // A tiny relative shift keeps the factorisation defined if the Galerkin operator is singular on a
+    // direction that prolongation maps to zero (harmless: that direction never reaches the fine grid).
+    for (std::size_t i = 0; i < L.ndof; ++i)
+      if (coarse_index[i] >= 0) trip.emplace_back(int(coarse_index[i]), int(coarse_index[i]), 1e-10 / L.inv_diag[i]);
+    Eigen::SparseMatrix<double> a(m, m);
+    a.setFromTriplets(trip.begin(), trip.end());
+    coarse = std::make_unique<Cholmod>();
+    coarse->setMode(Eigen::CholmodSimplicialLLt);
+    coarse->compute(a);
+    coarse_ok = coarse->info() == Eigen::Success;
+    coarse_bytes = std::size_t(coarse->cholmod().memory_inuse) + std::size_t(a.nonZeros()) * 12;
+    cb.resize(m), cx.resize(m);
+  }
+
+  void chebyshev(std::size_t l, bool zero_init) const {
+    const Level& L = levels[l];
+    const double hi = 1.1 * L.lmax, lo = L.lmax / opt.smoother_range;
+    const double theta = 0.5 * (hi + lo), delta = 0.5 * (hi - lo);
+    const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
+    auto residual = [&] {  // r = D^-1 (b - A x)
+      level_apply(L, L.x, L.t, nt);
+#pragma omp parallel for schedule(static) num_threads(nt)
+      for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * (L.b[i] - L.t[i]);
+    };
+    if (zero_init) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+      for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * L.b[i], L.x[i] = 0.0;
+    } else {
+      residual();
+    }
+    const double sigma = theta / delta;
+    double rho = 1.0 / sigma;
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = L.r[i] / theta;
+    for (int k = 1; k <= opt.smoother_degree; ++k) {
+      axpby(1.0, L.d, 1.0, L.x, nt);
+      if (k == opt.smoother_degree) break;
+      residual();
+      const double rho_new = 1.0 / (2.0 * sigma - rho);
+      const double c1 = rho_new * rho, c2 = 2.0 * rho_new / delta;
+#pragma omp parallel for schedule(static) num_threads(nt)
+      for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = c1 * L.d[i] + c2 * L.r[i];
+      rho = rho_new;
+    }
+  }
+
+  // levels[l].x = V-cycle(levels[l].b)
+  void vcycle(std::size_t l) const {
+    const Level& L = levels[l];
+    if (l + 1 == levels.size()) {
+      for (std::size_t i = 0; i < L.ndof; ++i)
+        if (coarse_index[i] >= 0) cb(coarse_index[i]) = L.b[i];
+      cx = coarse_ok ? Eigen::VectorXd(coarse->solve(cb)) : cb;
+      for (std::size_t i = 0; i < L.ndof; ++i) L.x[i] = coarse_index[i] >= 0 ? cx(coarse_index[i]) : 0.0;
+      return;
+    }
+    chebyshev(l, true);
+    level_apply(L, L.x, L.t, nt);
+    axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
+    const Level& C = levels[l + 1];
+    restrict_to(L, C, L.t, C.b, nt);
+    vcycle(l + 1);
+    prolong_add(L, C, C.x, L.x, nt);
+    chebyshev(l, false);
+  }
+
+  void precondition(const Vec& in, Vec& out) const {
+    const Level& F = levels[0];
+    out.resize(F.ndof);
+    if (opt.preconditioner == Preconditioner::kJacobi) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+      for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(F.ndof); ++i) out[i] = F.inv_diag[i] * in[i];
+      return;
+    }
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(F.ndof); ++i) F.b[i] = F.free[i] ? in[i] : 0.0;
+    vcycle(0);
+    out = F.x;
+  }
+
+  void apply(const Vec& in, Vec& out) const {
+    const Level& F = levels[0];
+    Vec masked(in.size());
+    for (std::size_t i = 0; i < in.size(); ++i) masked[i] = F.free[i] ? in[i] : 0.0;
+    level_apply(F, masked, out, nt);
+  }
+
+  std::size_t bytes() const {
+    std::size_t s = force.capacity() * 8 + coarse_bytes + coarse_index.capacity() * 8;
+    for (const auto& lv : levels) s += lv.bytes();
+    return s;
+  }
+};
+
+ElasticSolver::ElasticSolver(const ElasticProblem& problem, SolverOptions options) : impl_(std::make_unique<Impl>()) {
+  options.validate();
+  validate_problem(problem);
+  impl_->opt = options;
+  impl_->nt = resolve_threads(options.threads);
+  impl_->build(problem);
+}
+ElasticSolver::~ElasticSolver() = default;
+ElasticSolver::ElasticSolver(ElasticSolver&&) noexcept = default;
+ElasticSolver& ElasticSolver::operator=(ElasticSolver&&) noexcept = default;
+
+ElasticSolution ElasticSolver::solve(const std::vector<double>* initial_guess) const {
+  const Impl& m = *impl_;
+  const Level& F = m.levels[0];
+  ElasticSolution sol;
+  sol.setup_s = m.setup_s;
+  sol.levels = int(m.levels.size());
+  sol.free_dofs = F.free_count;
+  const auto t0 = std::chrono::steady_clock::now();
+  Vec x(F.ndof, 0.0);
+  if (initial_guess) {
+    if (initial_guess->size() != F.ndof)
+      throw std::invalid_argument("ElasticSolver::solve: initial guess must have 3 x num_nodes entries");
+    for (std::size_t i = 0; i < F.ndof; ++i) x[i] = F.free[i] ? (*initial_guess)[i] : 0.0;
+  }
+  if (m.opt.preconditioner == Preconditioner::kMultigrid && !m.coarse_ok) {
+    sol.status = core::SolveStatus::kInfeasible;
+    sol.displacement_mm = std::move(x);
+    return sol;
+  }
+  const LinearMap op = [&](const Vec& in, Vec& out) { level_apply(F, in, out, m.nt); };
+  const LinearMap pre = [&](const Vec& in, Vec& out) { m.precondition(in, out); };
+  const PcgResult r = pcg(op, pre, m.force, x, m.opt.relative_tolerance, m.opt.max_iterations, m.nt);
+  sol.solve_s = seconds_since(t0);
+  sol.status = r.status;
+  sol.iterations = r.iterations;
+  // True residual.
+  Vec kx;
+  level_apply(F, x, kx, m.nt);
+  axpby(1.0, m.force, -1.0, kx, m.nt);
+  const double fn = std::sqrt(dot(m.force, m.force, m.nt));
+  sol.relative_residual = fn > 0.0 ? std::sqrt(dot(kx, kx, m.nt)) / fn : 0.0;
+  sol.memory_bytes = m.bytes() + 6 * F.ndof * sizeof(double);  // + PCG vectors x, r, z, p, q, residual
+  sol.displacement_mm = std::move(x);
+  return sol;
+}
+
+void ElasticSolver::apply_operator(const std::vector<double>& in, std::vector<double>& out) const {
+  impl_->apply(in, out);
+}
+void ElasticSolver::apply_preconditioner(const std::vector<double>& in, std::vector<double>& out) const {
+  impl_->precondition(in, out);
+}
+const std::vector<std::uint8_t>& ElasticSolver::free_dofs() const { return impl_->levels[0].free; }
+double ElasticSolver::setup_seconds() const { return impl_->setup_s; }
+int ElasticSolver::levels() const { return int(impl_->levels.size()); }
+std::size_t ElasticSolver::memory_bytes() const { return impl_->bytes(); }
+
+ElasticSolution solve_elastic(const ElasticProblem& problem, const SolverOptions& options,
+                              const std::vector<double>* initial_guess) {
+  return ElasticSolver(problem, options).solve(initial_guess);
+}
+
+}  // namespace fgs::fem

@@ -1,0 +1,117 @@
+#pragma once
+/// Linear elastic solve K u = f on the voxel problem of problem.hpp: preconditioned conjugate gradients
+/// with either a geometric multigrid V-cycle or Jacobi as the preconditioner.
+///
+/// Multigrid: level 0 is the fine grid, applied matrix-free element by element (per element only
+/// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp). Each coarser level halves
+/// the element counts (rounded up: an odd grid is padded with a virtual void layer) and its operator is the
+/// Galerkin product P^T A P of trilinear prolongation, stored as one dense 24 x 24 matrix per coarse
+/// element (a fine element always lies inside one coarse element, so P^T A P keeps the hex8 stencil).
+/// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
+///
+/// Eliminated dofs: every fixed component and every component of a node that touches no active element
+/// (youngs_MPa > 0). They stay exactly 0 in the solution; forces applied there are ignored (reactions).
+/// Parallel loops use OpenMP with fixed work partitions and fixed-order reductions, so the result is
+/// bitwise identical whatever the thread count.
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "core/error.hpp"
+#include "fem/problem.hpp"
+
+namespace fgs::fem {
+
+/// Preconditioner of the conjugate-gradient iteration.
+enum class Preconditioner { kMultigrid, kJacobi };
+
+/// Options of the elastic solver; validate() throws core::InputError naming the offending field.
+struct SolverOptions {
+  Preconditioner preconditioner = Preconditioner::kMultigrid;
+  double relative_tolerance = 1e-8;  ///< stop when |f - K u| <= tol |f| (Euclidean, free dofs), in (0, 1)
+  int max_iterations = 5000;         ///< >= 1
+  int threads = 0;                   ///< OpenMP threads, 0 = the OpenMP default
+  int coarse_max_dofs = 6000;        ///< coarsen until a level has at most this many free dofs, >= 1
+  int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
+  double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
+  void validate() const;
+};
+
+/// Result of an elastic solve.
+struct ElasticSolution {
+  core::SolveStatus status = core::SolveStatus::kNotConverged;
+  std::vector<double> displacement_mm;  ///< 3 * num_nodes, component fastest [mm]; 0 on eliminated dofs
+  int iterations = 0;                   ///< PCG iterations
+  double relative_residual = 0.0;       ///< true residual |f - K u| / |f| at return
+  double setup_s = 0.0;                 ///< preconditioner set-up wall time [s]
+  double solve_s = 0.0;                 ///< PCG wall time [s]
+  std::size_t memory_bytes = 0;         ///< solver-owned memory (hierarchy, factor, work vectors) [bytes]
+  int levels = 0;                       ///< multigrid levels including the fine one (1 for Jacobi)
+  std::size_t free_dofs = 0;            ///< unknowns after elimination
+};
+
+/// Checks sizes and values of a problem (grid positive, arrays sized, E >= 0 finite, nu in [0, 0.5)).
+/// Throws core::InputError naming the first offending array entry.
+void validate_problem(const ElasticProblem& problem);
+
+/// Matrix-free y = K u over the active elements, without any constraint applied.
+/// u, returned y: 3 * num_nodes, component fastest [mm] -> [N]. threads: 0 = OpenMP default.
+std::vector<double> apply_stiffness(const ElasticProblem& problem, const std::vector<double>& u,
+                                    int threads = 0);
+
+/// A linear map on vectors (out is resized by the callee as needed).
+using LinearMap = std::function<void(const std::vector<double>& in, std::vector<double>& out)>;
+
+/// Outcome of pcg().
+struct PcgResult {
+  core::SolveStatus status = core::SolveStatus::kNotConverged;
+  int iterations = 0;
+  double relative_residual = 0.0;  ///< recursive residual |r| / |b| at return
+};
+
+/// Preconditioned conjugate gradients for an SPD operator: iterates x (in: initial guess, out: solution)
+/// until |b - A x| <= rtol |b|. Deterministic dot products for any thread count. A breakdown
+/// (p^T A p <= 0, e.g. a singular operator) returns kInfeasible.
+PcgResult pcg(const LinearMap& op, const LinearMap& preconditioner, const std::vector<double>& b,
+              std::vector<double>& x, double rtol, int max_iterations, int threads = 0);
+
+/// The solver for one problem. Construction builds the preconditioner (the multigrid hierarchy); the
+/// problem is copied where needed, so it may be destroyed afterwards. Methods are const but share work
+/// buffers: do not call them concurrently on one object.
+class ElasticSolver {
+ public:
+  /// Validates problem and options (throws core::InputError) and builds the preconditioner.
+  explicit ElasticSolver(const ElasticProblem& problem, SolverOptions options = {});
+  ~ElasticSolver();
+  ElasticSolver(ElasticSolver&&) noexcept;
+  ElasticSolver& operator=(ElasticSolver&&) noexcept;
+
+  /// Solves K u = f. initial_guess (3 * num_nodes) warm-starts PCG; eliminated dofs are ignored.
+  ElasticSolution solve(const std::vector<double>* initial_guess = nullptr) const;
+
+  /// The constrained operator: out = K in on free dofs, 0 on eliminated dofs (in's eliminated entries
+  /// are treated as 0). Vectors 3 * num_nodes.
+  void apply_operator(const std::vector<double>& in, std::vector<double>& out) const;
+  /// One application of the preconditioner (a V-cycle, or Jacobi): out ~ K^-1 in on free dofs, 0 on
+  /// eliminated dofs. Symmetric positive definite on the free dofs, so it also preconditions nearby
+  /// SPD operators (e.g. K plus a positive coupling term) in pcg().
+  void apply_preconditioner(const std::vector<double>& in, std::vector<double>& out) const;
+  /// Per dof (3 * num_nodes): 1 = free unknown, 0 = eliminated.
+  const std::vector<std::uint8_t>& free_dofs() const;
+  /// Set-up wall time [s], levels, and memory owned by the solver [bytes].
+  double setup_seconds() const;
+  int levels() const;
+  std::size_t memory_bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One-call convenience: ElasticSolver(problem, options).solve(initial_guess).
+ElasticSolution solve_elastic(const ElasticProblem& problem, const SolverOptions& options = {},
+                              const std::vector<double>* initial_guess = nullptr);
+
+}  // namespace fgs::fem
