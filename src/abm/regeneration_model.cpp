@@ -103,6 +103,7 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
           else if (fixed_solid(l)) bits |= kSolidBit;
           else if (l == std::uint8_t(Label::kVoid)) bits |= std::uint16_t(1u << (kExitShift + d));
         }
+        if (bits & kSolidBit) bits |= kSurfaceBit;
         nbr_[s] = bits;
       }
     }
@@ -127,10 +128,11 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
   sites_.shrink_to_fit();
   phenotype_.assign(ne, kNoStimulus);
 
-  // Blocks of block_elements_^3 elements, 8 colours by block parity. A cell of a block reaches at
-  // most J = max(1, jumps a day) sites beyond it (a daughter: 1), so with a block edge B >= 2J sites
-  // two blocks of one colour (a whole block apart) never touch the same site.
-  const int reach = std::max(1, options_.enable_migration ? jumps_per_day_ : 1);
+  // Blocks of block_elements_^3 elements, 8 colours by block parity. A block's work reaches at most
+  // J = max(2, jumps a day) sites beyond it (a migrating MSC: J; a daughter: 1, whose neighbours'
+  // surface bits are updated: 2), so with a block edge B >= 2J sites two blocks of one colour (a
+  // whole block apart) never touch the same site.
+  const int reach = std::max(2, options_.enable_migration ? jumps_per_day_ : 2);
   block_elements_ = (2 * reach + k_ - 1) / k_;
   const int b = block_elements_;
   blocks_ = core::Grid3{(elements_.nx + b - 1) / b, (elements_.ny + b - 1) / b,
@@ -180,6 +182,15 @@ bool RegenerationModel::touches_surface_now(std::size_t s) const {
   return false;
 }
 
+void RegenerationModel::update_surface_around(std::size_t s) {
+  const std::uint16_t bits = nbr_[s];
+  for (int d = 0; d < 6; ++d) {
+    if (!(bits & (1u << d))) continue;
+    const auto q = std::size_t(std::int64_t(s) + offset_[d]);
+    nbr_[q] = std::uint16_t((nbr_[q] & ~kSurfaceBit) | (touches_surface_now(q) ? kSurfaceBit : 0));
+  }
+}
+
 void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   if (site >= cell_.size() || !cell_space(labels_[site]))
     throw std::invalid_argument("place_cell: site " + std::to_string(site) + " is not cell space");
@@ -187,6 +198,43 @@ void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   age_[site] = std::uint8_t(std::clamp(age_days, 0, 255));
   mark_[site] = 0;
   tissue_[site] = std::uint8_t(matrix_of(cell));
+  update_surface_around(site);
+}
+
+std::vector<std::uint8_t> RegenerationModel::save_state() const {
+  std::vector<std::uint8_t> state(2 * cell_.size());
+  std::copy(cell_.begin(), cell_.end(), state.begin());
+  std::copy(age_.begin(), age_.end(), state.begin() + std::ptrdiff_t(cell_.size()));
+  return state;
+}
+
+void RegenerationModel::restore_state(std::span<const std::uint8_t> state) {
+  const std::size_t n = cell_.size();
+  if (state.size() != 2 * n)
+    throw std::invalid_argument("restore_state: " + std::to_string(state.size()) + " bytes, expected " +
+                                std::to_string(2 * n));
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::uint8_t c = state[s];
+    if (c >= kNumCellTypes || (c != 0 && !cell_space(labels_[s])))
+      throw std::invalid_argument("restore_state: invalid cell at site " + std::to_string(s));
+  }
+  std::copy(state.begin(), state.begin() + std::ptrdiff_t(n), cell_.begin());
+  std::copy(state.begin() + std::ptrdiff_t(n), state.end(), age_.begin());
+  std::fill(mark_.begin(), mark_.end(), 0);
+  for (std::size_t s = 0; s < n; ++s) {
+    if (cell_[s] == 0) age_[s] = 0;
+    tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
+  }
+  rebuild_surface_bits();
+}
+
+void RegenerationModel::rebuild_surface_bits() {
+  const std::int64_t n = std::int64_t(sites_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::uint32_t s = sites_[std::size_t(i)];
+    nbr_[s] = std::uint16_t((nbr_[s] & ~kSurfaceBit) | (touches_surface_now(s) ? kSurfaceBit : 0));
+  }
 }
 
 std::vector<BoneEnd> RegenerationModel::find_bone_ends() const {
@@ -282,31 +330,35 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
   if (ph == kNoStimulus) return;
   const auto p = Phenotype(ph);
   core::Rng rng(options_.seed, stream_id(day, kPhaseDifferentiation, e));
-  auto& msc = sc.by_type[std::size_t(Cell::kMsc)];
-  if (options_.enable_differentiation && p != Phenotype::kResorption) {
-    msc.clear();
-    const auto min_age = std::uint8_t(options_.msc_min_age_days);
-    for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
-      const std::uint32_t s = sites_[i];
-      if (cell_[s] == std::uint8_t(Cell::kMsc) && age_[s] >= min_age &&
-          (!options_.differentiation_on_surfaces_only || touches_surface_now(s)))
-        msc.push_back(s);
-    }
-    const std::size_t n = events(options_.msc_differentiation * activity(day), msc.size(), rng);
-    choose_front(msc, n, rng);
-    const auto target = std::uint8_t(favoured_cell(p));
-    for (std::size_t i = 0; i < std::min(n, msc.size()); ++i) {
-      cell_[msc[i]] = target;
-      age_[msc[i]] = 0;
-      mark_[msc[i]] = kActed;
-    }
-  }
-  if (!options_.enable_apoptosis) return;
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
     const std::uint32_t s = sites_[i];
-    if (cell_[s] != 0 && mark_[s] != kActed) sc.by_type[cell_[s]].push_back(s);
+    if (cell_[s] != 0) sc.by_type[cell_[s]].push_back(s);
   }
+  auto& msc = sc.by_type[std::size_t(Cell::kMsc)];
+  if (options_.enable_differentiation && p != Phenotype::kResorption && !msc.empty()) {
+    auto& eligible = sc.list;
+    eligible.clear();
+    const auto min_age = std::uint8_t(options_.msc_min_age_days);
+    for (const std::uint32_t s : msc)
+      if (age_[s] >= min_age && (!options_.differentiation_on_surfaces_only || (nbr_[s] & kSurfaceBit)))
+        eligible.push_back(s);
+    const std::size_t n =
+        std::min(events(options_.msc_differentiation * activity(day), eligible.size(), rng), eligible.size());
+    choose_front(eligible, n, rng);
+    const auto target = std::uint8_t(favoured_cell(p));
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t s = eligible[i];
+      cell_[s] = target;
+      age_[s] = 0;
+      mark_[s] = kActed;
+      update_surface_around(s);
+    }
+    if (n > 0)  // the MSCs left to die
+      msc.erase(std::remove_if(msc.begin(), msc.end(), [&](std::uint32_t s) { return mark_[s] == kActed; }),
+                msc.end());
+  }
+  if (!options_.enable_apoptosis) return;
   for (int t = 1; t < kNumCellTypes; ++t) {
     const Cell c = Cell(t);
     double rate = 0;
@@ -322,14 +374,15 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
       else if (favoured_cell(p) == c) dies = false;
       else dies = !is_osteoblast(c) || options_.osteoblast_apoptosis_outside_bone_stimulus;
     }
-    if (!dies) continue;
     auto& v = sc.by_type[std::size_t(t)];
+    if (!dies || v.empty()) continue;
     const std::size_t n = std::min(events(rate, v.size(), rng), v.size());
     choose_front(v, n, rng);
     for (std::size_t i = 0; i < n; ++i) {
       cell_[v[i]] = 0;
       age_[v[i]] = 0;
       mark_[v[i]] = 0;
+      if (c != Cell::kMsc) update_surface_around(v[i]);
     }
   }
 }
@@ -373,19 +426,9 @@ void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
       age_[q] = 0;
       mark_[q] = kActed;
       mark_[s] = kActed;
+      if (c != Cell::kMsc) update_surface_around(q);
     }
   }
-}
-
-void RegenerationModel::refresh_surface_bits() {
-  const std::int64_t ne = std::int64_t(element_sites_.size());
-#pragma omp parallel for schedule(dynamic, 64)
-  for (std::int64_t e = 0; e < ne; ++e)
-    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
-         ++i) {
-      const std::uint32_t s = sites_[i];
-      nbr_[s] = std::uint16_t((nbr_[s] & ~kSurfaceBit) | (touches_surface_now(s) ? kSurfaceBit : 0));
-    }
 }
 
 void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
@@ -446,8 +489,10 @@ void RegenerationModel::end_of_day() {
          ++i) {
       const std::uint32_t s = sites_[i];
       const std::uint8_t c = cell_[s];
-      tissue_[s] = std::uint8_t(matrix_of(Cell(c)));
-      if (c != 0 && age_[s] < 255) ++age_[s];
+      const auto t = std::uint8_t(matrix_of(Cell(c)));
+      if (tissue_[s] != t) tissue_[s] = t;
+      if (c == 0) continue;  // empty sites have age 0 and mark 0
+      if (age_[s] < 255) ++age_[s];
       mark_[s] = 0;
     }
 }
@@ -483,7 +528,6 @@ void RegenerationModel::step(int day, std::span<const float> stimulus_per_elemen
   }
   // 3. MSC migration: each MSC that has not acted makes up to jumps_per_day jumps.
   if (options_.enable_migration && jumps_per_day_ > 0) {
-    if (options_.surface_guided_migration) refresh_surface_bits();
     for_each_block_coloured(day, kPhaseMigration, [&](std::uint32_t b, Scratch& sc) {
       migrate_block(b, day, sc);
     });

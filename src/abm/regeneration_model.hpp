@@ -79,6 +79,12 @@ class RegenerationModel {
   /// Places one cell (tests and restarts); the site must be cell space. Age in days.
   void place_cell(std::size_t site, Cell cell, int age_days = 0);
 
+  /// The state between two days, for checkpoints: 2 x lattice.size() bytes (cells, then ages).
+  std::vector<std::uint8_t> save_state() const;
+  /// Restores a save_state() of a model with the same lattice and labels; the tissue is rederived
+  /// from the cells. Throws std::invalid_argument for a wrong size or a cell on a non-cell-space site.
+  void restore_state(std::span<const std::uint8_t> state);
+
   const core::Grid3& lattice() const { return lattice_; }
   const core::Grid3& element_grid() const { return elements_; }
   int fe_factor() const { return k_; }
@@ -120,7 +126,8 @@ class RegenerationModel {
   void proliferate(std::uint32_t element, int day, Scratch& scratch);
   void migrate_block(std::uint32_t block, int day, Scratch& scratch);
   bool touches_surface_now(std::size_t site) const;
-  void refresh_surface_bits();
+  void update_surface_around(std::size_t site);
+  void rebuild_surface_bits();
   void end_of_day();
   double activity(int day) const;
   std::size_t events(double rate, std::size_t count, core::Rng& rng) const;
@@ -139,7 +146,7 @@ class RegenerationModel {
   std::vector<std::uint8_t> age_;
   std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1 migrated, 255 acted otherwise
   std::vector<std::uint8_t> tissue_;
-  std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 solid, 13 surface now
+  std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 touches a solid, 13 touches a solid or a differentiated cell (kept current)
 
   std::vector<Span> element_sites_;       ///< per element: range in sites_
   std::vector<std::uint32_t> sites_;      ///< cell-space site indices grouped by element

@@ -14,16 +14,6 @@ Phenotype phenotype_for(double s) {
   return Phenotype::kFibrous;
 }
 
-Tissue matrix_of(Cell cell) {
-  switch (cell) {
-    case Cell::kFibroblast: return Tissue::kFibrous;
-    case Cell::kChondrocyte: return Tissue::kCartilage;
-    case Cell::kImmatureOsteoblast: return Tissue::kImmatureBone;
-    case Cell::kMatureOsteoblast: return Tissue::kMatureBone;
-    default: return Tissue::kGranulation;
-  }
-}
-
 Cell favoured_cell(Phenotype p) {
   switch (p) {
     case Phenotype::kMatureBone: return Cell::kMatureOsteoblast;

@@ -50,7 +50,12 @@ double stimulus(double gamma_oct, double fluid_velocity_mm_per_s);
 Phenotype phenotype_for(double stimulus);
 
 /// The matrix laid down by a cell (kNone and kMsc: granulation).
-Tissue matrix_of(Cell cell);
+inline Tissue matrix_of(Cell cell) {
+  constexpr Tissue kMatrix[kNumCellTypes] = {Tissue::kGranulation, Tissue::kGranulation,
+                                             Tissue::kFibrous,     Tissue::kCartilage,
+                                             Tissue::kImmatureBone, Tissue::kMatureBone};
+  return std::uint8_t(cell) < kNumCellTypes ? kMatrix[std::uint8_t(cell)] : Tissue::kGranulation;
+}
 
 /// The cell type that phenotype p turns MSCs into (kResorption: kNone, nothing is favoured).
 Cell favoured_cell(Phenotype p);

@@ -411,3 +411,34 @@ TEST(RegenerationModel, SyntheticDefectGrowsBoneFromTheBoneEnds) {
 
 }  // namespace
 }  // namespace fgs::abm
+
+namespace fgs::abm {
+namespace {
+
+TEST(RegenerationModel, CheckpointRestoreContinuesIdentically) {
+  const core::Grid3 g{40, 40, 100, 0.1};
+  const auto lab = testing::defect_lattice(g, 20, 12.0, 18.0, 20.0, 10, 3);
+  RegenerationModel a(g, lab, 4);
+  a.seed_initial_cells();
+  std::vector<float> stim(a.element_grid().size(), 0.2f);
+  for (int day = 1; day <= 10; ++day) a.step(day, stim);
+  const auto state = a.save_state();
+  RegenerationModel b(g, lab, 4);
+  b.restore_state(state);
+  EXPECT_TRUE(a.tissue() == b.tissue());
+  for (int day = 11; day <= 16; ++day) {
+    a.step(day, stim);
+    b.step(day, stim);
+  }
+  EXPECT_TRUE(a.cells() == b.cells());
+  EXPECT_TRUE(a.ages() == b.ages());
+  auto bad = state;
+  bad.pop_back();
+  EXPECT_THROW(b.restore_state(bad), std::invalid_argument);
+  bad = state;
+  bad[0] = std::uint8_t(Cell::kMsc);  // site 0 is void
+  EXPECT_THROW(b.restore_state(bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace fgs::abm
