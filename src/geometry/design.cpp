@@ -88,6 +88,10 @@ ValidationError validate(const Design& d) {
     return {"closure.min_pore_mm", num(c.min_pore_mm), "must be in [0, 100]"};
   if (!(c.min_strut_mm >= 0.0 && c.min_strut_mm <= 100.0))
     return {"closure.min_strut_mm", num(c.min_strut_mm), "must be in [0, 100]"};
+  if (!(std::abs(c.model_offset) <= 0.05))
+    return {"closure.model_offset", num(c.model_offset), "must be in [-0.05, 0.05]"};
+  if (!(c.target_porosity + c.model_offset > 0.0 && c.target_porosity + c.model_offset < 1.0))
+    return {"closure.model_offset", num(c.model_offset), "target_porosity + model_offset must be in (0, 1)"};
   const std::string var = std::string("\"") + to_string(c.variable) + "\"";
   switch (c.variable) {
     case ClosureVariable::kCellSize:

@@ -91,6 +91,10 @@ struct Closure {
   double target_porosity = 0.45;  ///< void fraction of the envelope, in (0, 1)
   double min_pore_mm = 0.3;       ///< smallest admissible pore anywhere [mm]
   double min_strut_mm = 0.3;      ///< thinnest admissible strut / wall anywhere [mm]
+  /// Offset added to the smooth model's target by the voxel check (porosity::ClosureOptions::
+  /// voxel_mm): the model is solved to target_porosity + model_offset so that the voxelised
+  /// porosity meets the target. 0 unless a solved design records it; |offset| <= 0.05.
+  double model_offset = 0.0;
 };
 
 /// A complete design.

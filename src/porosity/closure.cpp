@@ -169,17 +169,53 @@ double model_porosity(const Design& design, const ClosureOptions& options) {
   return porosity_of(design, params_of<double>(design), q, 1.0, 1.0);
 }
 
+namespace {
+ClosureResult close_model(const Design& design, const ClosureOptions& options, double target);
+}  // namespace
+
 ClosureResult close(const Design& design, const ClosureOptions& options) {
   if (options.panels < 8) throw std::invalid_argument("ClosureOptions.panels must be >= 8");
   if (!(options.tolerance > 0.0)) throw std::invalid_argument("ClosureOptions.tolerance must be > 0");
   if (options.max_iterations < 1) throw std::invalid_argument("ClosureOptions.max_iterations must be >= 1");
   if (options.bound_samples < 4) throw std::invalid_argument("ClosureOptions.bound_samples must be >= 4");
+  if (options.voxel_mm < 0.0 || !(options.voxel_tolerance > 0.0) || options.voxel_iterations < 0)
+    throw std::invalid_argument("ClosureOptions: voxel_mm >= 0, voxel_tolerance > 0, voxel_iterations >= 0");
   if (auto v = validate(design); !v.ok())
     throw std::invalid_argument("invalid design: " + v.key + " = " + v.value + ": " + v.rule);
+  const double target = design.closure.target_porosity;
+  ClosureResult res = close_model(design, options, target + design.closure.model_offset);
+  res.initial_value = get_slot(design);
+  if (options.voxel_mm <= 0.0 || res.status != core::SolveStatus::kConverged) return res;
+  for (int it = 0;; ++it) {
+    res.voxel_grid = scaffold_grid(res.solved, options.voxel_mm);
+    res.voxel_labels.assign(res.voxel_grid.size(), std::uint8_t(core::Label::kVoid));
+    voxelize(res.solved, res.voxel_grid, res.voxel_labels);
+    res.voxel_porosity = count_labels(res.voxel_labels).porosity();
+    const double miss = res.voxel_porosity - target;
+    if (std::abs(miss) <= options.voxel_tolerance || it >= options.voxel_iterations) break;
+    Design next = res.design;
+    next.closure.model_offset = std::clamp(next.closure.model_offset - miss, -0.05, 0.05);
+    if (next.closure.target_porosity + next.closure.model_offset <= 0.0 ||
+        next.closure.target_porosity + next.closure.model_offset >= 1.0)
+      break;
+    ClosureResult again = close_model(next, options, target + next.closure.model_offset);
+    if (again.status != core::SolveStatus::kConverged) break;  // keep the last converged result
+    const int corrections = res.voxel_corrections + 1;
+    const double initial = res.initial_value;
+    res = std::move(again);
+    res.voxel_corrections = corrections;
+    res.initial_value = initial;
+  }
+  return res;
+}
 
+namespace {
+
+ClosureResult close_model(const Design& design, const ClosureOptions& options, double model_target) {
   ClosureResult res;
   res.design = design;
   res.target_porosity = design.closure.target_porosity;
+  res.model_target = model_target;
   res.initial_value = get_slot(design);
   const double pmin = design.closure.min_pore_mm, smin = design.closure.min_strut_mm;
   const Quadrature quad(design, options.panels);
@@ -263,7 +299,7 @@ ClosureResult close(const Design& design, const ClosureOptions& options) {
 
   // 2. Reachability: the porosity is monotone in the variable.
   const double p_lo = porosity_at(lo), p_hi = porosity_at(hi);
-  const double target = res.target_porosity;
+  const double target = model_target;
   const double pmin_reach = std::min(p_lo, p_hi), pmax_reach = std::max(p_lo, p_hi);
   if (target < pmin_reach - options.tolerance || target > pmax_reach + options.tolerance) {
     const bool need_low_end = (target < pmin_reach) == (p_lo < p_hi);
@@ -278,8 +314,17 @@ ClosureResult close(const Design& design, const ClosureOptions& options) {
     return res;
   }
 
-  // 3. Ceres: one residual, one bounded parameter.
+  // 3. Ceres: one residual, one bounded parameter. A start already at the target is kept as is, so
+  //    a solved design closes to exactly the same geometry.
   double x = std::clamp(res.initial_value, lo, hi);
+  if (x == res.initial_value && std::abs(porosity_at(x) - target) <= 1e-13) {
+    res.value = x;
+    res.model_porosity = porosity_at(x);
+    res.ceres_summary = "start value already at the target (no iterations)";
+    res.status = core::SolveStatus::kConverged;
+    res.solved = prepare(res.design);
+    return res;
+  }
   ceres::Problem problem;
   auto* cost = new ceres::AutoDiffCostFunction<PorosityResidual, 1, 1>(
       new PorosityResidual{&res.design, &quad, target});
@@ -310,5 +355,7 @@ ClosureResult close(const Design& design, const ClosureOptions& options) {
   }
   return res;
 }
+
+}  // namespace
 
 }  // namespace fgs::porosity

@@ -5,7 +5,9 @@
 /// Model: porosity = 1 - (1 / V) * integral over the envelope of the local solid fraction f(r, z)
 /// dV (dV = 2 pi r dr dz), with f from geometry::local_state (closed forms per lattice), integrated by
 /// composite Gauss-Legendre quadrature in r and z (one dimension only when f depends on one).
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "geometry/design.hpp"
@@ -19,6 +21,13 @@ struct ClosureOptions {
   double tolerance = 1e-4;       ///< required |model porosity - target|
   int max_iterations = 100;      ///< Ceres iterations, >= 1
   int bound_samples = 100;       ///< samples of the variable when locating the feasible interval
+  /// > 0: voxel check. After solving, voxelise the scaffold at this edge [mm]; while the voxelised
+  /// porosity misses the target by more than voxel_tolerance, shift the model target by the miss
+  /// (design.closure.model_offset) and solve again, at most voxel_iterations times. The smooth
+  /// model neglects where the discrete struts fall relative to the envelope and the voxel grid.
+  double voxel_mm = 0.0;
+  double voxel_tolerance = 0.0025;  ///< allowed |voxel porosity - target| (0.25 percentage points)
+  int voxel_iterations = 4;
 };
 
 /// Outcome of a closure.
@@ -31,6 +40,11 @@ struct ClosureResult {
   double lower_bound = 0.0, upper_bound = 0.0;  ///< feasible interval of the variable
   double model_porosity = 0.0;     ///< smooth-model porosity at `value`
   double target_porosity = 0.0;
+  double model_target = 0.0;       ///< target of the smooth model: target + design.closure.model_offset
+  double voxel_porosity = -1.0;    ///< voxelised porosity (voxel check only; -1 if not checked)
+  int voxel_corrections = 0;       ///< re-solves made by the voxel check
+  core::Grid3 voxel_grid;          ///< voxel check: the grid (geometry::scaffold_grid) ...
+  std::vector<std::uint8_t> voxel_labels;  ///< ... and its labels (voxel_grid.size(), x fastest)
   std::string ceres_summary;       ///< Ceres BriefReport (empty if Ceres was not run)
   int iterations = 0;
   /// Empty unless infeasible: the limiting rule, e.g. "closure.min_strut_mm: ...".

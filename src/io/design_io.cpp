@@ -1,0 +1,205 @@
+#include "io/design_io.hpp"
+
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace fgs::io {
+
+using namespace fgs::geometry;
+
+namespace {
+
+template <class E>
+E enum_of(const std::string& s, const std::vector<std::string>& names) {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == s) return E(i);
+  return E(0);
+}
+
+const Range kPositive{0.0, 1e300, true};
+
+void reject_if(const StrictTable& t, const std::string& key, const std::string& rule) {
+  if (t.has(key)) t.fail(key, "", rule);
+}
+
+Profile1D read_profile1d(const StrictTable& t, bool pores, bool axial_mode_key, AxialMode* mode) {
+  Profile1D p;
+  if (axial_mode_key) *mode = enum_of<AxialMode>(t.string_or("mode", "symmetric", names_axial_mode()), names_axial_mode());
+  p.shape = enum_of<Shape>(t.string("shape", names_shape()), names_shape());
+  const std::string start = pores ? "pore_start_mm" : "factor_start";
+  const std::string end = pores ? "pore_end_mm" : "factor_end";
+  const std::string arr = pores ? "pore_mm" : "factor";
+  if (p.shape == Shape::kPiecewise) {
+    reject_if(t, start, "not used with shape = \"piecewise\" (give s and " + arr + ")");
+    reject_if(t, end, "not used with shape = \"piecewise\" (give s and " + arr + ")");
+    p.s = t.numbers("s", 2, 1000, {0.0, 1.0});
+    p.values = t.numbers(arr, 2, 1000, kPositive);
+    p.start = p.values.front();
+    p.end = p.values.back();
+  } else {
+    reject_if(t, "s", "only used with shape = \"piecewise\"");
+    reject_if(t, arr, "only used with shape = \"piecewise\"");
+    p.start = t.number(start, kPositive);
+    p.end = t.number(end, kPositive);
+  }
+  if (p.shape == Shape::kPower) p.exponent = t.number("exponent", {0.0, 20.0, true});
+  else reject_if(t, "exponent", "only used with shape = \"power\"");
+  return p;
+}
+
+}  // namespace
+
+Design read_design(const StrictTable& root) {
+  Design d;
+  d.name = root.string_or("name", "design");
+  d.description = root.string_or("description", "");
+
+  const StrictTable env = root.table("envelope");
+  d.envelope.diameter_mm = env.number("diameter_mm", kPositive);
+  d.envelope.height_mm = env.number("height_mm", kPositive);
+  d.envelope.inner_diameter_mm = env.number_or("inner_diameter_mm", 0.0, {0.0, 1e300});
+
+  const StrictTable lat = root.table("lattice");
+  d.lattice.type = enum_of<LatticeType>(lat.string("type", names_lattice_type()), names_lattice_type());
+  d.lattice.grading = enum_of<Grading>(lat.string("grading", names_grading()), names_grading());
+  const bool cubic = d.lattice.type == LatticeType::kCubicSquare || d.lattice.type == LatticeType::kCubicRound;
+  if (d.lattice.grading == Grading::kStrut) {
+    d.lattice.cell_mm = lat.number("cell_mm", kPositive);
+    reject_if(lat, "strut_ratio", "only used with grading = \"cell\"");
+    reject_if(lat, "level", "only used with grading = \"cell\"");
+  } else {
+    reject_if(lat, "cell_mm", "only used with grading = \"strut\" (the cell size follows the profile)");
+    if (cubic) {
+      d.lattice.strut_ratio = lat.number("strut_ratio", {0.0, 1.0, true});
+      reject_if(lat, "level", "only used with the gyroid and Schwarz-P lattices");
+    } else {
+      d.lattice.level = lat.number("level", {-1.2, 1.2});
+      reject_if(lat, "strut_ratio", "only used with the cubic lattices");
+    }
+  }
+
+  const StrictTable prof = root.table("profile");
+  d.profile.family = enum_of<ProfileFamily>(prof.string("family", names_profile_family()), names_profile_family());
+  d.profile.scale = prof.number_or("scale", 1.0, kPositive);
+  const auto fam = d.profile.family;
+  if (fam == ProfileFamily::kUniform) d.profile.pore_mm = prof.number("pore_mm", kPositive);
+  else reject_if(prof, "pore_mm", "only used with family = \"uniform\"");
+  const bool axial = fam == ProfileFamily::kAxial || fam == ProfileFamily::kAxialRadial;
+  const bool radial = fam == ProfileFamily::kRadial || fam == ProfileFamily::kAxialRadial;
+  if (axial) d.profile.axial = read_profile1d(prof.table("axial"), true, true, &d.profile.axial_mode);
+  else reject_if(prof, "axial", "only used with family = \"axial\" or \"axial_radial\"");
+  if (radial) d.profile.radial = read_profile1d(prof.table("radial"), fam == ProfileFamily::kRadial, false, nullptr);
+  else reject_if(prof, "radial", "only used with family = \"radial\" or \"axial_radial\"");
+
+  const StrictTable clo = root.table("closure");
+  d.closure.variable = enum_of<ClosureVariable>(clo.string("variable", names_closure_variable()), names_closure_variable());
+  d.closure.target_porosity = clo.number_or("target_porosity", 0.45, {0.0, 1.0, true});
+  d.closure.min_pore_mm = clo.number_or("min_pore_mm", 0.3, {0.0, 100.0});
+  d.closure.min_strut_mm = clo.number_or("min_strut_mm", 0.3, {0.0, 100.0});
+  d.closure.model_offset = clo.number_or("model_offset", 0.0, {-0.05, 0.05});
+
+  if (const auto v = validate(d); !v.ok()) root.fail(v.key, v.value, v.rule);
+  return d;
+}
+
+Design parse_design(const std::string& text, const std::string& name) {
+  const StrictDocument doc = StrictDocument::from_string(text, name);
+  doc.require_schema(1);
+  Design d = read_design(doc.root());
+  doc.finish();
+  return d;
+}
+
+Design load_design(const std::string& path) {
+  const StrictDocument doc = StrictDocument::from_file(path);
+  doc.require_schema(1);
+  Design d = read_design(doc.root());
+  doc.finish();
+  return d;
+}
+
+namespace {
+
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') { out += '\\'; out += c; }
+    else if (c == '\n') out += "\\n";
+    else if (c == '\t') out += "\\t";
+    else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else out += c;
+  }
+  return out + "\"";
+}
+
+std::string num(double v) {
+  std::string s = format_number(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a float
+  return s;
+}
+
+std::string array(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v[i]);
+  return s + "]";
+}
+
+void write_profile1d(std::ostringstream& out, const Profile1D& p, bool pores) {
+  out << "shape = " << quote(to_string(p.shape)) << "\n";
+  if (p.shape == Shape::kPiecewise) {
+    out << "s = " << array(p.s) << "\n";
+    out << (pores ? "pore_mm = " : "factor = ") << array(p.values) << "\n";
+  } else {
+    out << (pores ? "pore_start_mm = " : "factor_start = ") << num(p.start) << "\n";
+    out << (pores ? "pore_end_mm = " : "factor_end = ") << num(p.end) << "\n";
+  }
+  if (p.shape == Shape::kPower) out << "exponent = " << num(p.exponent) << "\n";
+}
+
+}  // namespace
+
+std::string design_to_toml(const Design& d) {
+  std::ostringstream out;
+  out << "schema_version = 1\n";
+  out << "name = " << quote(d.name) << "\n";
+  if (!d.description.empty()) out << "description = " << quote(d.description) << "\n";
+  out << "\n[envelope]\n";
+  out << "diameter_mm = " << num(d.envelope.diameter_mm) << "\n";
+  out << "height_mm = " << num(d.envelope.height_mm) << "\n";
+  if (d.envelope.inner_diameter_mm != 0.0) out << "inner_diameter_mm = " << num(d.envelope.inner_diameter_mm) << "\n";
+  out << "\n[lattice]\n";
+  out << "type = " << quote(to_string(d.lattice.type)) << "\n";
+  out << "grading = " << quote(to_string(d.lattice.grading)) << "\n";
+  const bool cubic = d.lattice.type == LatticeType::kCubicSquare || d.lattice.type == LatticeType::kCubicRound;
+  if (d.lattice.grading == Grading::kStrut) out << "cell_mm = " << num(d.lattice.cell_mm) << "\n";
+  else if (cubic) out << "strut_ratio = " << num(d.lattice.strut_ratio) << "\n";
+  else out << "level = " << num(d.lattice.level) << "\n";
+  out << "\n[profile]\n";
+  out << "family = " << quote(to_string(d.profile.family)) << "\n";
+  if (d.profile.scale != 1.0) out << "scale = " << num(d.profile.scale) << "\n";
+  const auto fam = d.profile.family;
+  if (fam == ProfileFamily::kUniform) out << "pore_mm = " << num(d.profile.pore_mm) << "\n";
+  if (fam == ProfileFamily::kAxial || fam == ProfileFamily::kAxialRadial) {
+    out << "\n[profile.axial]\n";
+    out << "mode = " << quote(to_string(d.profile.axial_mode)) << "\n";
+    write_profile1d(out, d.profile.axial, true);
+  }
+  if (fam == ProfileFamily::kRadial || fam == ProfileFamily::kAxialRadial) {
+    out << "\n[profile.radial]\n";
+    write_profile1d(out, d.profile.radial, fam == ProfileFamily::kRadial);
+  }
+  out << "\n[closure]\n";
+  out << "variable = " << quote(to_string(d.closure.variable)) << "\n";
+  out << "target_porosity = " << num(d.closure.target_porosity) << "\n";
+  out << "min_pore_mm = " << num(d.closure.min_pore_mm) << "\n";
+  out << "min_strut_mm = " << num(d.closure.min_strut_mm) << "\n";
+  if (d.closure.model_offset != 0.0)
+    out << "model_offset = " << num(d.closure.model_offset) << "  # set by the voxel check\n";
+  return out.str();
+}
+
+}  // namespace fgs::io
