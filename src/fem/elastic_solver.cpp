@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
 
 #include "fem/hex8.hpp"
 
@@ -113,41 +114,81 @@ const ChildTables& child_tables() {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// One level of the hierarchy. Level 0 is matrix-free (hlam, hmu per active element); coarser levels
-// store a dense 24x24 matrix per active element. All vectors live on the full node grid (3 per node)
-// and are 0 on non-free dofs.
+// One level of the hierarchy. Level 0 is the fine grid, matrix-free (h*lambda, h*mu per active element,
+// nodes = grid nodes). A coarse level lives on the grid coarsened by 2 (rounded up), but its nodes are
+// copies of grid nodes: a coarse grid node gets one copy per connected piece of active fine elements in
+// the support of its hat function, so parts separated by a thin void (a plate beside a bone) are not
+// glued together by the coarse space. Each coarse element (a coarse cell and one copy per corner) stores
+// a dense 24x24 Galerkin matrix. Vectors have 3 entries per node and are 0 on non-free dofs.
 struct Level {
-  int nx = 0, ny = 0, nz = 0;                  // elements
-  std::size_t nx1 = 0, ny1 = 0, nz1 = 0;        // nodes per direction
-  std::size_t ndof = 0;                         // 3 * nodes
-  std::vector<std::uint32_t> elems;             // active element flat indices, increasing
-  std::vector<std::uint32_t> base;              // node index of local node 0, per active element
-  std::vector<std::size_t> slab;                // elems offsets per element layer k (nz + 1)
+  int nx = 0, ny = 0, nz = 0;                  // cells
+  std::size_t nx1 = 0, ny1 = 0, nz1 = 0;        // grid nodes per direction
+  std::size_t nnodes = 0, ndof = 0;             // nodes (copies) and 3 * nodes
+  std::vector<std::uint32_t> node_pos;          // grid node flat index per node
+  std::vector<std::uint32_t> elems;             // cell flat index per element, non-decreasing
+  std::vector<std::uint32_t> base;              // level 0: node of local node 0, per element
+  std::vector<std::uint32_t> enodes;            // coarse: 8 nodes per element (hex8 order)
+  std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
-  std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per active element
-  std::vector<double> ke;                       // coarse: 576 per active element (column-major)
+  std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
+  std::vector<double> ke;                       // coarse: 576 per element (column-major)
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
   double lmax = 1.0;                            // estimate of lambda_max(D^-1 A)
+  // Prolongation from the next coarser level into this one: rows = this level's nodes (CSR), and its
+  // transpose, rows = the coarser level's nodes. Scalar weights, applied per component.
+  std::vector<std::uint32_t> p_ptr, p_col, r_ptr, r_col;
+  std::vector<float> p_w, r_w;
   mutable Vec x, b, r, d, t;                    // work vectors
 
   std::size_t bytes() const {
-    return elems.capacity() * 4 + base.capacity() * 4 + slab.capacity() * 8 + (hlam.capacity() + hmu.capacity()) * 8 +
-           ke.capacity() * 8 + free.capacity() + inv_diag.capacity() * 8 +
-           (x.capacity() + b.capacity() + r.capacity() + d.capacity() + t.capacity()) * 8;
+    auto v = [](const auto& c) { return c.capacity() * sizeof(c[0]); };
+    return v(node_pos) + v(elems) + v(base) + v(enodes) + v(slab) + v(hlam) + v(hmu) + v(ke) + v(free) +
+           v(inv_diag) + v(p_ptr) + v(p_col) + v(r_ptr) + v(r_col) + v(p_w) + v(r_w) + v(x) + v(b) + v(r) +
+           v(d) + v(t);
   }
-  std::size_t node_base(std::uint32_t e) const {
+  std::size_t grid_node_of_cell(std::uint32_t e) const {
     const std::size_t i = e % std::uint32_t(nx), rest = e / std::uint32_t(nx);
     const std::size_t j = rest % std::size_t(ny), k = rest / std::size_t(ny);
     return i + nx1 * (j + ny1 * k);
+  }
+  std::array<int, 3> cell_ijk(std::uint32_t e) const {
+    return {int(e % std::uint32_t(nx)), int((e / std::uint32_t(nx)) % std::uint32_t(ny)),
+            int(e / (std::uint32_t(nx) * std::uint32_t(ny)))};
+  }
+  void element_nodes(std::size_t p, std::uint32_t* out) const {
+    if (enodes.empty()) {
+      for (int a = 0; a < 8; ++a) {
+        const auto c = hex8::corner(a);
+        out[a] = std::uint32_t(base[p] + std::size_t(c[0]) + nx1 * (std::size_t(c[1]) + ny1 * std::size_t(c[2])));
+      }
+    } else {
+      for (int a = 0; a < 8; ++a) out[a] = enodes[8 * p + std::size_t(a)];
+    }
   }
 };
 
 void set_grid(Level& L, int nx, int ny, int nz) {
   L.nx = nx, L.ny = ny, L.nz = nz;
   L.nx1 = std::size_t(nx) + 1, L.ny1 = std::size_t(ny) + 1, L.nz1 = std::size_t(nz) + 1;
-  L.ndof = 3 * L.nx1 * L.ny1 * L.nz1;
+}
+
+// Fine level skeleton: grid nodes as nodes, active cells as elements.
+void init_fine(Level& L, const ElasticProblem& pb) {
+  set_grid(L, pb.grid.nx, pb.grid.ny, pb.grid.nz);
+  L.nnodes = L.nx1 * L.ny1 * L.nz1;
+  L.ndof = 3 * L.nnodes;
+  L.matrix_free = true;
+  const double h = pb.grid.h;
+  for (std::size_t e = 0; e < pb.grid.size(); ++e)
+    if (pb.youngs_MPa[e] > 0.0f) {
+      L.elems.push_back(std::uint32_t(e));
+      L.hlam.push_back(h * hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]));
+      L.hmu.push_back(h * hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]));
+    }
+  L.base.resize(L.elems.size());
+  for (std::size_t q = 0; q < L.elems.size(); ++q) L.base[q] = std::uint32_t(L.grid_node_of_cell(L.elems[q]));
 }
 
 void build_slabs(Level& L) {
@@ -159,13 +200,11 @@ void build_slabs(Level& L) {
     L.slab[std::size_t(k)] = p;
   }
   L.slab[std::size_t(L.nz)] = L.elems.size();
-  L.base.resize(L.elems.size());
-  for (std::size_t q = 0; q < L.elems.size(); ++q) L.base[q] = std::uint32_t(L.node_base(L.elems[q]));
 }
 
-// Runs body(element position, node base) over active elements in two phases of alternating element
-// layers, so concurrently processed elements never share a node and every node accumulates its
-// contributions in the same order for any thread count.
+// Runs body(element position, nodes[8]) over the elements in two phases of alternating cell layers:
+// elements of layer k only touch nodes of grid layers k and k+1, so concurrently processed layers share
+// no node and every node accumulates its contributions in the same order for any thread count.
 template <class Body>
 void for_elements_colored(const Level& L, int nt, Body&& body) {
   for (int phase = 0; phase < 2; ++phase) {
@@ -173,13 +212,16 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
 #pragma omp parallel for schedule(static, 1) num_threads(nt)
     for (int q = 0; q < layers; ++q) {
       const int k = phase + 2 * q;
-      for (std::size_t p = L.slab[std::size_t(k)]; p < L.slab[std::size_t(k) + 1]; ++p)
-        body(p, L.node_base(L.elems[p]));
+      std::uint32_t nodes[8];
+      for (std::size_t p = L.slab[std::size_t(k)]; p < L.slab[std::size_t(k) + 1]; ++p) {
+        L.element_nodes(p, nodes);
+        body(p, nodes);
+      }
     }
   }
 }
 
-// Element kernels over a range of active elements, compiled for AVX2/FMA and a generic target (runtime
+// Element kernels over a range of elements, compiled for AVX2/FMA and a generic target (runtime
 // dispatch); plain loops so the compiler vectorises the fixed-size products.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define FGS_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -207,28 +249,26 @@ FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t*
   }
 }
 
-// y += sum_e K_e x_e for positions [p0, p1); ke: 576 per element, column-major.
-FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* ke,
-                              const std::size_t* off, const double* x, double* y) {
+// y += sum_e K_e x_e for positions [p0, p1); ke: 576 per element, column-major; en: 8 nodes per element.
+FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const double* ke,
+                              const double* x, double* y) {
   for (std::size_t p = p0; p < p1; ++p) {
     double xe[24], t[24];
-    const std::size_t n0 = base[p];
+    const std::uint32_t* nodes = en + 8 * p;
     const double* k = ke + 576 * p;
     for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * (n0 + off[a]) + c];
+      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * std::size_t(nodes[a]) + c];
     for (int r = 0; r < 24; ++r) t[r] = 0.0;
     for (int c = 0; c < 24; ++c) {
       const double v = xe[c];
       for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * v;
     }
     for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) y[3 * (n0 + off[a]) + c] += t[3 * a + c];
+      for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += t[3 * a + c];
   }
 }
 
-// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere. Two phases of
-// alternating element layers: concurrently processed layers share no node, and every node sums its
-// element contributions in the same order whatever the thread count.
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere.
 void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
@@ -247,7 +287,7 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
           fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48, off.data(),
                       x.data(), y.data());
         else
-          coarse_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.ke.data(), off.data(), x.data(), y.data());
+          coarse_kernel(L.slab[k], L.slab[k + 1], L.enodes.data(), L.ke.data(), x.data(), y.data());
       }
     }
 #pragma omp for schedule(static)
@@ -256,13 +296,14 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
   }
 }
 
-// Element matrix of level-0 active element p, with rows/columns of non-free dofs zeroed.
-Matrix24 fine_element_matrix(const Level& L, std::size_t p, std::size_t n0) {
+// Element matrix of level-0 element p, with rows/columns of non-free dofs zeroed.
+Matrix24 fine_element_matrix(const Level& L, std::size_t p) {
   Matrix24 k = L.hlam[p] * hex8::unit_lambda_stiffness() + L.hmu[p] * hex8::unit_mu_stiffness();
-  const auto off = node_offsets(L.nx1, L.ny1);
+  std::uint32_t nodes[8];
+  L.element_nodes(p, nodes);
   for (int a = 0; a < 8; ++a)
     for (int c = 0; c < 3; ++c)
-      if (!L.free[3 * (n0 + off[a]) + c]) {
+      if (!L.free[3 * std::size_t(nodes[a]) + std::size_t(c)]) {
         k.row(3 * a + c).setZero();
         k.col(3 * a + c).setZero();
       }
@@ -272,16 +313,15 @@ Matrix24 fine_element_matrix(const Level& L, std::size_t p, std::size_t n0) {
 // Diagonal of the level operator, inverted on free dofs; free mask for coarse levels (diag > 0).
 void build_diagonal(Level& L, int nt, bool set_free) {
   Vec diag(L.ndof, 0.0);
-  const auto off = node_offsets(L.nx1, L.ny1);
   const Matrix24& kl = hex8::unit_lambda_stiffness();
   const Matrix24& km = hex8::unit_mu_stiffness();
-  for_elements_colored(L, nt, [&](std::size_t p, std::size_t n0) {
+  for_elements_colored(L, nt, [&](std::size_t p, const std::uint32_t* nodes) {
     for (int a = 0; a < 8; ++a)
       for (int c = 0; c < 3; ++c) {
         const int l = 3 * a + c;
         const double v = L.matrix_free ? L.hlam[p] * kl(l, l) + L.hmu[p] * km(l, l)
                                        : L.ke[576 * p + std::size_t(l) * 24 + std::size_t(l)];
-        diag[3 * (n0 + off[a]) + c] += v;
+        diag[3 * std::size_t(nodes[a]) + std::size_t(c)] += v;
       }
   });
   if (set_free) {
@@ -302,50 +342,153 @@ void build_diagonal(Level& L, int nt, bool set_free) {
     }
 }
 
-// Galerkin coarse level from fine level F (coarsened by 2 in every direction, rounded up).
-Level coarsen(const Level& F, int nt) {
+// CSR of (row, col, weight) triplets sorted by row then col.
+void build_csr(std::vector<std::tuple<std::uint32_t, std::uint32_t, float>>& t, std::size_t rows,
+               std::vector<std::uint32_t>& ptr, std::vector<std::uint32_t>& col, std::vector<float>& w) {
+  std::sort(t.begin(), t.end());
+  ptr.assign(rows + 1, 0);
+  col.resize(t.size());
+  w.resize(t.size());
+  for (std::size_t q = 0; q < t.size(); ++q) {
+    ++ptr[std::get<0>(t[q]) + 1];
+    col[q] = std::get<1>(t[q]);
+    w[q] = std::get<2>(t[q]);
+  }
+  for (std::size_t r = 0; r < rows; ++r) ptr[r + 1] += ptr[r];
+}
+
+// Galerkin coarse level from fine level F; fills F's prolongation arrays.
+Level coarsen(Level& F, int nt) {
   Level C;
   set_grid(C, (F.nx + 1) / 2, (F.ny + 1) / 2, (F.nz + 1) / 2);
-  // Map fine element flat index -> active position.
-  std::vector<std::int32_t> pos(std::size_t(F.nx) * std::size_t(F.ny) * std::size_t(F.nz), -1);
-  for (std::size_t p = 0; p < F.elems.size(); ++p) pos[F.elems[p]] = std::int32_t(p);
-  auto fine_pos = [&](int i, int j, int k) -> std::int32_t {
-    if (i >= F.nx || j >= F.ny || k >= F.nz) return -1;
-    return pos[std::size_t(i) + std::size_t(F.nx) * (std::size_t(j) + std::size_t(F.ny) * std::size_t(k))];
+  const std::size_t ncell_f = std::size_t(F.nx) * std::size_t(F.ny) * std::size_t(F.nz);
+  std::vector<std::uint32_t> cstart(ncell_f + 1, 0);
+  for (std::uint32_t e : F.elems) ++cstart[e + 1];
+  for (std::size_t c = 0; c < ncell_f; ++c) cstart[c + 1] += cstart[c];
+  const std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+  // 1. Node copies: connected pieces of the active fine elements in each coarse hat support.
+  std::vector<std::uint32_t> parent(F.nnodes), stamp(F.nnodes, 0), rstamp(F.nnodes, 0), rcopy(F.nnodes),
+      pstamp(F.nnodes, 0);
+  auto find = [&](std::uint32_t n) {
+    while (parent[n] != n) n = parent[n] = parent[parent[n]];
+    return n;
   };
+  std::vector<std::uint32_t> ecopy(8 * F.elems.size(), kNone);  // per fine element, per coarse corner
+  std::vector<std::tuple<std::uint32_t, std::uint32_t, float>> ptrip;
+  std::vector<std::uint32_t> list;
+  std::uint32_t ncopies = 0, s = 0;
+  for (int K = 0; K <= C.nz; ++K)
+    for (int J = 0; J <= C.ny; ++J)
+      for (int I = 0; I <= C.nx; ++I) {
+        ++s;
+        list.clear();
+        for (int k = std::max(0, 2 * K - 2); k <= std::min(F.nz - 1, 2 * K + 1); ++k)
+          for (int j = std::max(0, 2 * J - 2); j <= std::min(F.ny - 1, 2 * J + 1); ++j)
+            for (int i = std::max(0, 2 * I - 2); i <= std::min(F.nx - 1, 2 * I + 1); ++i) {
+              const std::size_t cell = std::size_t(i) + std::size_t(F.nx) * (std::size_t(j) + std::size_t(F.ny) * std::size_t(k));
+              for (std::uint32_t p = cstart[cell]; p < cstart[cell + 1]; ++p) list.push_back(p);
+            }
+        if (list.empty()) continue;
+        std::uint32_t nodes[8];
+        for (std::uint32_t p : list) {
+          F.element_nodes(p, nodes);
+          for (int a = 0; a < 8; ++a)
+            if (stamp[nodes[a]] != s) stamp[nodes[a]] = s, parent[nodes[a]] = nodes[a];
+          const std::uint32_t r0 = find(nodes[0]);
+          for (int a = 1; a < 8; ++a) {
+            const std::uint32_t ra = find(nodes[a]);
+            if (ra != r0) parent[ra] = r0;
+          }
+        }
+        const std::uint32_t grid_node = std::uint32_t(std::size_t(I) + C.nx1 * (std::size_t(J) + C.ny1 * std::size_t(K)));
+        for (std::uint32_t p : list) {
+          F.element_nodes(p, nodes);
+          const std::uint32_t r = find(nodes[0]);
+          if (rstamp[r] != s) {
+            rstamp[r] = s, rcopy[r] = ncopies++;
+            C.node_pos.push_back(grid_node);
+          }
+          const auto cc = F.cell_ijk(F.elems[p]);
+          const int A = (I - cc[0] / 2) + 2 * (J - cc[1] / 2) + 4 * (K - cc[2] / 2);
+          ecopy[8 * std::size_t(p) + std::size_t(A)] = rcopy[r];
+          for (int a = 0; a < 8; ++a) {
+            const std::uint32_t n = nodes[a];
+            if (pstamp[n] == s) continue;
+            pstamp[n] = s;
+            const std::size_t g = F.node_pos[n];
+            const int di = int(g % F.nx1) - 2 * I, dj = int((g / F.nx1) % F.ny1) - 2 * J,
+                      dk = int(g / (F.nx1 * F.ny1)) - 2 * K;
+            if (std::abs(di) > 1 || std::abs(dj) > 1 || std::abs(dk) > 1) continue;
+            const float w = (di ? 0.5f : 1.0f) * (dj ? 0.5f : 1.0f) * (dk ? 0.5f : 1.0f);
+            ptrip.emplace_back(n, rcopy[r], w);
+          }
+        }
+      }
+  C.nnodes = ncopies;
+  C.ndof = 3 * std::size_t(ncopies);
+  build_csr(ptrip, F.nnodes, F.p_ptr, F.p_col, F.p_w);
+  for (auto& t : ptrip) std::swap(std::get<0>(t), std::get<1>(t));
+  build_csr(ptrip, C.nnodes, F.r_ptr, F.r_col, F.r_w);
+  ptrip.clear();
+  ptrip.shrink_to_fit();
+
+  // 2. Coarse elements: per coarse cell, one element per distinct tuple of corner copies of its children.
+  std::vector<std::uint32_t> vptr{0}, vchild;
   for (int K = 0; K < C.nz; ++K)
     for (int J = 0; J < C.ny; ++J)
       for (int I = 0; I < C.nx; ++I) {
-        bool any = false;
-        for (int c = 0; c < 8 && !any; ++c) {
+        const std::size_t first = C.elems.size();
+        for (int c = 0; c < 8; ++c) {
           const auto o = hex8::corner(c);
-          any = fine_pos(2 * I + o[0], 2 * J + o[1], 2 * K + o[2]) >= 0;
+          const int i = 2 * I + o[0], j = 2 * J + o[1], k = 2 * K + o[2];
+          if (i >= F.nx || j >= F.ny || k >= F.nz) continue;
+          const std::size_t cell = std::size_t(i) + std::size_t(F.nx) * (std::size_t(j) + std::size_t(F.ny) * std::size_t(k));
+          for (std::uint32_t p = cstart[cell]; p < cstart[cell + 1]; ++p) {
+            const std::uint32_t* tup = &ecopy[8 * std::size_t(p)];
+            std::size_t v = first;
+            while (v < C.elems.size() && !std::equal(tup, tup + 8, &C.enodes[8 * v])) ++v;
+            if (v == C.elems.size()) {
+              C.elems.push_back(std::uint32_t(I + C.nx * (J + C.ny * K)));
+              C.enodes.insert(C.enodes.end(), tup, tup + 8);
+            }
+            vchild.push_back(std::uint32_t(v));  // temporarily: owner of child p
+            vchild.push_back(p);
+          }
         }
-        if (any) C.elems.push_back(std::uint32_t(I + C.nx * (J + C.ny * K)));
       }
+  // Group children by owner (stable: owners are increasing within a cell and across cells).
+  const std::size_t nv = C.elems.size();
+  vptr.assign(nv + 1, 0);
+  for (std::size_t q = 0; q < vchild.size(); q += 2) ++vptr[vchild[q] + 1];
+  for (std::size_t v = 0; v < nv; ++v) vptr[v + 1] += vptr[v];
+  std::vector<std::uint32_t> children(vchild.size() / 2), fill(vptr.begin(), vptr.end() - 1);
+  for (std::size_t q = 0; q < vchild.size(); q += 2) children[fill[vchild[q]]++] = vchild[q + 1];
+  vchild.clear();
+  vchild.shrink_to_fit();
+  ecopy.clear();
+  ecopy.shrink_to_fit();
   build_slabs(C);
-  C.ke.assign(576 * C.elems.size(), 0.0);
+
+  C.ke.assign(576 * nv, 0.0);
   const auto& tab = child_tables();
-  const auto foff = node_offsets(F.nx1, F.ny1);
 #pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
-  for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(C.elems.size()); ++q) {
-    const std::uint32_t e = C.elems[std::size_t(q)];
-    const int I = int(e % std::uint32_t(C.nx)), J = int((e / std::uint32_t(C.nx)) % std::uint32_t(C.ny)),
-              K = int(e / (std::uint32_t(C.nx) * std::uint32_t(C.ny)));
-    Eigen::Map<Matrix24> kc(&C.ke[576 * std::size_t(q)]);
-    for (int c = 0; c < 8; ++c) {
-      const auto o = hex8::corner(c);
-      const std::int32_t p = fine_pos(2 * I + o[0], 2 * J + o[1], 2 * K + o[2]);
-      if (p < 0) continue;
-      const std::size_t n0 = F.node_base(F.elems[std::size_t(p)]);
+  for (std::ptrdiff_t v = 0; v < std::ptrdiff_t(nv); ++v) {
+    Eigen::Map<Matrix24> kc(&C.ke[576 * std::size_t(v)]);
+    for (std::uint32_t q = vptr[std::size_t(v)]; q < vptr[std::size_t(v) + 1]; ++q) {
+      const std::uint32_t p = children[q];
+      const auto cc = F.cell_ijk(F.elems[p]);
+      const int c = (cc[0] & 1) + 2 * (cc[1] & 1) + 4 * (cc[2] & 1);
       if (F.matrix_free) {
+        std::uint32_t nodes[8];
+        F.element_nodes(p, nodes);
         bool all_free = true;
-        for (int a = 0; a < 8 && all_free; ++a)
-          for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * (n0 + foff[a]) + d];
+        for (int a = 0; a < 8; ++a)
+          for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * std::size_t(nodes[a]) + std::size_t(d)];
         if (all_free) {
-          kc.noalias() += F.hlam[std::size_t(p)] * tab.lam[c] + F.hmu[std::size_t(p)] * tab.mu[c];
+          kc.noalias() += F.hlam[p] * tab.lam[c] + F.hmu[p] * tab.mu[c];
         } else {
-          const Matrix24 kf = fine_element_matrix(F, std::size_t(p), n0);
+          const Matrix24 kf = fine_element_matrix(F, p);
           kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
         }
       } else {
@@ -360,63 +503,38 @@ Level coarsen(const Level& F, int nt) {
   return C;
 }
 
-// xf += P xc (masked by F.free); trilinear, fine node i at coarse position i/2.
+// xf += P xc on the free fine dofs.
 void prolong_add(const Level& F, const Level& C, const Vec& xc, Vec& xf, int nt) {
+  (void)C;
 #pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::ptrdiff_t k = 0; k < std::ptrdiff_t(F.nz1); ++k) {
-    const std::size_t K0 = std::size_t(k) / 2, K1 = K0 + (k & 1);
-    const double wk = (k & 1) ? 0.5 : 1.0;
-    for (std::size_t j = 0; j < F.ny1; ++j) {
-      const std::size_t J0 = j / 2, J1 = J0 + (j & 1);
-      const double wj = (j & 1) ? 0.5 : 1.0;
-      for (std::size_t i = 0; i < F.nx1; ++i) {
-        const std::size_t I0 = i / 2, I1 = I0 + (i & 1);
-        const double wi = (i & 1) ? 0.5 : 1.0;
-        const std::size_t nf = i + F.nx1 * (j + F.ny1 * std::size_t(k));
-        double s[3] = {0.0, 0.0, 0.0};
-        const std::size_t Is[2] = {I0, I1}, Js[2] = {J0, J1}, Ks[2] = {K0, K1};
-        const int ni = (i & 1) ? 2 : 1, nj = (j & 1) ? 2 : 1, nk = (k & 1) ? 2 : 1;
-        for (int c = 0; c < nk; ++c)
-          for (int b = 0; b < nj; ++b)
-            for (int a = 0; a < ni; ++a) {
-              const std::size_t nc = Is[a] + C.nx1 * (Js[b] + C.ny1 * Ks[c]);
-              for (int d = 0; d < 3; ++d) s[d] += xc[3 * nc + d];
-            }
-        const double w = wi * wj * wk;
-        for (int d = 0; d < 3; ++d)
-          if (F.free[3 * nf + d]) xf[3 * nf + d] += w * s[d];
-      }
+  for (std::ptrdiff_t n = 0; n < std::ptrdiff_t(F.nnodes); ++n) {
+    double s[3] = {0.0, 0.0, 0.0};
+    for (std::uint32_t q = F.p_ptr[std::size_t(n)]; q < F.p_ptr[std::size_t(n) + 1]; ++q) {
+      const std::size_t m = F.p_col[q];
+      const double w = F.p_w[q];
+      for (int d = 0; d < 3; ++d) s[d] += w * xc[3 * m + std::size_t(d)];
     }
+    for (int d = 0; d < 3; ++d)
+      if (F.free[3 * std::size_t(n) + std::size_t(d)]) xf[3 * std::size_t(n) + std::size_t(d)] += s[d];
   }
 }
 
-// rc = P^T rf (rf is 0 on non-free fine dofs); masked by C.free.
+// rc = P^T rf (rf is 0 on non-free fine dofs), masked by C.free.
 void restrict_to(const Level& F, const Level& C, const Vec& rf, Vec& rc, int nt) {
   rc.resize(C.ndof);
-  const double w1[3] = {0.5, 1.0, 0.5};
 #pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::ptrdiff_t K = 0; K < std::ptrdiff_t(C.nz1); ++K)
-    for (std::size_t J = 0; J < C.ny1; ++J)
-      for (std::size_t I = 0; I < C.nx1; ++I) {
-        double s[3] = {0.0, 0.0, 0.0};
-        for (int c = -1; c <= 1; ++c) {
-          const std::ptrdiff_t k = 2 * K + c;
-          if (k < 0 || k >= std::ptrdiff_t(F.nz1)) continue;
-          for (int b = -1; b <= 1; ++b) {
-            const std::ptrdiff_t j = 2 * std::ptrdiff_t(J) + b;
-            if (j < 0 || j >= std::ptrdiff_t(F.ny1)) continue;
-            for (int a = -1; a <= 1; ++a) {
-              const std::ptrdiff_t i = 2 * std::ptrdiff_t(I) + a;
-              if (i < 0 || i >= std::ptrdiff_t(F.nx1)) continue;
-              const double w = w1[a + 1] * w1[b + 1] * w1[c + 1];
-              const std::size_t nf = std::size_t(i) + F.nx1 * (std::size_t(j) + F.ny1 * std::size_t(k));
-              for (int d = 0; d < 3; ++d) s[d] += w * rf[3 * nf + d];
-            }
-          }
-        }
-        const std::size_t nc = I + C.nx1 * (J + C.ny1 * std::size_t(K));
-        for (int d = 0; d < 3; ++d) rc[3 * nc + d] = C.free[3 * nc + d] ? s[d] : 0.0;
-      }
+  for (std::ptrdiff_t m = 0; m < std::ptrdiff_t(C.nnodes); ++m) {
+    double s[3] = {0.0, 0.0, 0.0};
+    for (std::uint32_t q = F.r_ptr[std::size_t(m)]; q < F.r_ptr[std::size_t(m) + 1]; ++q) {
+      const std::size_t n = F.r_col[q];
+      const double w = F.r_w[q];
+      for (int d = 0; d < 3; ++d) s[d] += w * rf[3 * n + std::size_t(d)];
+    }
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t i = 3 * std::size_t(m) + std::size_t(d);
+      rc[i] = C.free[i] ? s[d] : 0.0;
+    }
+  }
 }
 
 // Deterministic pseudo-random value in [-1, 1) for index i (splitmix64).
@@ -508,15 +626,8 @@ std::vector<double> apply_stiffness(const ElasticProblem& pb, const std::vector<
   validate_problem(pb);
   const int nt = resolve_threads(threads);
   Level L;
-  set_grid(L, pb.grid.nx, pb.grid.ny, pb.grid.nz);
+  init_fine(L, pb);
   if (u.size() != L.ndof) throw std::invalid_argument("apply_stiffness: u must have 3 x num_nodes entries");
-  L.matrix_free = true;
-  for (std::size_t e = 0; e < pb.grid.size(); ++e)
-    if (pb.youngs_MPa[e] > 0.0f) {
-      L.elems.push_back(std::uint32_t(e));
-      L.hlam.push_back(pb.grid.h * hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]));
-      L.hmu.push_back(pb.grid.h * hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]));
-    }
   build_slabs(L);
   L.free.assign(L.ndof, 1);
   Vec y;
@@ -596,21 +707,16 @@ struct ElasticSolver::Impl {
     const auto t0 = std::chrono::steady_clock::now();
     h = pb.grid.h;
     Level L;
-    set_grid(L, pb.grid.nx, pb.grid.ny, pb.grid.nz);
-    L.matrix_free = true;
-    for (std::size_t e = 0; e < pb.grid.size(); ++e)
-      if (pb.youngs_MPa[e] > 0.0f) {
-        L.elems.push_back(std::uint32_t(e));
-        L.hlam.push_back(h * hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]));
-        L.hmu.push_back(h * hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]));
-      }
+    init_fine(L, pb);
     build_slabs(L);
+    L.node_pos.resize(L.nnodes);
+    for (std::size_t n = 0; n < L.nnodes; ++n) L.node_pos[n] = std::uint32_t(n);
     // Free dofs: not fixed, on a node of an active element.
-    std::vector<std::uint8_t> node_active(L.ndof / 3, 0);
-    const auto off = node_offsets(L.nx1, L.ny1);
-    for (std::uint32_t e : L.elems) {
-      const std::size_t n0 = L.node_base(e);
-      for (int a = 0; a < 8; ++a) node_active[n0 + off[a]] = 1;
+    std::vector<std::uint8_t> node_active(L.nnodes, 0);
+    for (std::size_t p = 0; p < L.elems.size(); ++p) {
+      std::uint32_t nodes[8];
+      L.element_nodes(p, nodes);
+      for (int a = 0; a < 8; ++a) node_active[nodes[a]] = 1;
     }
     L.free.assign(L.ndof, 0);
     for (std::size_t n = 0; n < node_active.size(); ++n)
@@ -622,10 +728,13 @@ struct ElasticSolver::Impl {
 
     if (opt.preconditioner == Preconditioner::kMultigrid) {
       while (levels.back().free_count > std::size_t(opt.coarse_max_dofs) && levels.size() < 16) {
-        const Level& F = levels.back();
+        Level& F = levels.back();
         if (F.nx == 1 && F.ny == 1 && F.nz == 1) break;
+        const std::size_t fine_free = F.free_count;
         Level C = coarsen(F, nt);
+        const bool stalled = 4 * C.free_count > 3 * fine_free;  // coarsening no longer pays
         levels.push_back(std::move(C));
+        if (stalled) break;
       }
       for (std::size_t l = 0; l + 1 < levels.size(); ++l) levels[l].lmax = estimate_lmax(levels[l], nt);
       factor_coarsest();
@@ -643,7 +752,7 @@ struct ElasticSolver::Impl {
       // The fine level is small enough: form its element matrices for the direct solve.
       L.ke.resize(576 * L.elems.size());
       for (std::size_t p = 0; p < L.elems.size(); ++p)
-        Eigen::Map<Matrix24>(&L.ke[576 * p]) = fine_element_matrix(L, p, L.node_base(L.elems[p]));
+        Eigen::Map<Matrix24>(&L.ke[576 * p]) = fine_element_matrix(L, p);
     }
     coarse_index.assign(L.ndof, -1);
     std::int64_t m = 0;
@@ -651,13 +760,13 @@ struct ElasticSolver::Impl {
       if (L.free[i]) coarse_index[i] = m++;
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(L.elems.size() * 300 + std::size_t(m));
-    const auto off = node_offsets(L.nx1, L.ny1);
     for (std::size_t p = 0; p < L.elems.size(); ++p) {
-      const std::size_t n0 = L.node_base(L.elems[p]);
+      std::uint32_t nodes[8];
+      L.element_nodes(p, nodes);
       const Eigen::Map<const Matrix24> ke(&L.ke[576 * p]);
       std::array<std::int64_t, 24> id;
       for (int a = 0; a < 8; ++a)
-        for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * (n0 + off[a]) + c];
+        for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
       for (int bcol = 0; bcol < 24; ++bcol)
         for (int arow = 0; arow < 24; ++arow)
           if (id[arow] >= 0 && id[bcol] >= 0 && id[arow] >= id[bcol] && ke(arow, bcol) != 0.0)
