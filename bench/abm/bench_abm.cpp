@@ -103,7 +103,10 @@ int main(int argc, char** argv) {
   }
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
+  const double cpu = double(ru.ru_utime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec) +
+                     double(ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_stime.tv_usec);
   std::printf("mean step %.3f s/day (max %.3f), metrics %.3f s/day, %.2f days/s; peak RSS %.0f MiB\n",
               t_step / days, t_max, t_metrics / days, days / t_step, ru.ru_maxrss / 1024.0);
+  std::printf("process CPU time %.1f s over %.1f s wall (setup included)\n", cpu, seconds_since(t0));
   return 0;
 }

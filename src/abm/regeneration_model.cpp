@@ -1,6 +1,7 @@
 #include "abm/regeneration_model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -127,6 +128,9 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
       }
   sites_.shrink_to_fit();
   phenotype_.assign(ne, kNoStimulus);
+  elem_cells_.assign(ne, 0);
+  elem_cells_start_.assign(ne, 0);
+  for (const std::uint32_t s : sites_) pore_sites_ += labels_[s] == std::uint8_t(Label::kPore);
 
   // Blocks of block_elements_^3 elements, 8 colours by block parity. A block's work reaches at most
   // J = max(2, jumps a day) sites beyond it (a migrating MSC: J; a daughter: 1, whose neighbours'
@@ -154,6 +158,31 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
         if (block_elems_[bid].end > block_elems_[bid].begin)
           colour_blocks_[(bi & 1) | ((bj & 1) << 1) | ((bk & 1) << 2)].push_back(std::uint32_t(bid));
       }
+}
+
+std::uint32_t RegenerationModel::element_of(std::size_t s) const {
+  const std::size_t i = s % std::size_t(lattice_.nx), t = s / std::size_t(lattice_.nx);
+  const std::size_t j = t % std::size_t(lattice_.ny), k = t / std::size_t(lattice_.ny);
+  return std::uint32_t(elements_.index(int(i) / k_, int(j) / k_, int(k) / k_));
+}
+
+void RegenerationModel::count_cell(std::uint32_t e, int delta) {
+  // Blocks of one colour may add cells to the same neighbouring element: relaxed atomic updates
+  // commute, so the counts stay deterministic.
+  std::atomic_ref<std::uint32_t> c(elem_cells_[e]);
+  if (delta > 0) c.fetch_add(std::uint32_t(delta), std::memory_order_relaxed);
+  else c.fetch_sub(std::uint32_t(-delta), std::memory_order_relaxed);
+}
+
+void RegenerationModel::recount_elements() {
+  const std::int64_t ne = std::int64_t(element_sites_.size());
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t e = 0; e < ne; ++e) {
+    std::uint32_t n = 0;
+    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end; ++i)
+      n += cell_[sites_[i]] != 0;
+    elem_cells_[std::size_t(e)] = n;
+  }
 }
 
 std::uint64_t RegenerationModel::stream_id(int day, int phase, std::uint64_t index) const {
@@ -194,8 +223,10 @@ void RegenerationModel::update_surface_around(std::size_t s) {
 void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   if (site >= cell_.size() || !cell_space(labels_[site]))
     throw std::invalid_argument("place_cell: site " + std::to_string(site) + " is not cell space");
+  const bool was = cell_[site] != 0, is = cell != Cell::kNone;
+  if (was != is) count_cell(element_of(site), is ? 1 : -1);
   cell_[site] = std::uint8_t(cell);
-  age_[site] = std::uint8_t(std::clamp(age_days, 0, 255));
+  age_[site] = is ? std::uint8_t(std::clamp(age_days, 0, 255)) : 0;
   mark_[site] = 0;
   tissue_[site] = std::uint8_t(matrix_of(cell));
   update_surface_around(site);
@@ -226,6 +257,7 @@ void RegenerationModel::restore_state(std::span<const std::uint8_t> state) {
     tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
   }
   rebuild_surface_bits();
+  recount_elements();
 }
 
 void RegenerationModel::rebuild_surface_bits() {
@@ -304,6 +336,7 @@ SeedSummary RegenerationModel::seed_initial_cells() {
     }
   }
   for (std::size_t s : sites_) tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
+  recount_elements();
   return summary;
 }
 
@@ -327,7 +360,7 @@ void RegenerationModel::for_each_block_coloured(int day, int phase, PerBlock&& p
 
 void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch& sc) {
   const std::uint8_t ph = phenotype_[e];
-  if (ph == kNoStimulus) return;
+  if (ph == kNoStimulus || elem_cells_[e] == 0) return;
   const auto p = Phenotype(ph);
   core::Rng rng(options_.seed, stream_id(day, kPhaseDifferentiation, e));
   for (auto& v : sc.by_type) v.clear();
@@ -384,11 +417,13 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
       mark_[v[i]] = 0;
       if (c != Cell::kMsc) update_surface_around(v[i]);
     }
+    if (n > 0) count_cell(e, -int(n));
   }
 }
 
 void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
   const std::uint8_t ph = phenotype_[e];
+  if (elem_cells_[e] == 0) return;
   core::Rng rng(options_.seed, stream_id(day, kPhaseProliferation, e));
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
@@ -427,6 +462,7 @@ void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
       mark_[q] = kActed;
       mark_[s] = kActed;
       if (c != Cell::kMsc) update_surface_around(q);
+      count_cell(element_of(q), 1);
     }
   }
 }
@@ -436,6 +472,7 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
   list.clear();
   for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x) {
     const std::uint32_t e = block_elem_list_[x];
+    if (elem_cells_[e] == 0) continue;
     for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
       const std::uint32_t s = sites_[i];
       if (cell_[s] == std::uint8_t(Cell::kMsc) && mark_[s] == 0) list.push_back(s);
@@ -449,6 +486,7 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
   const bool exits = options_.remove_cells_leaving_tissue;
   constexpr std::uint32_t kOut = std::numeric_limits<std::uint32_t>::max();
   for (std::uint32_t s : list) {
+    const std::uint32_t from = s;
     bool removed = false;
     for (int jump = 0; jump < jumps_per_day_; ++jump) {
       std::uint32_t target[12];
@@ -476,7 +514,18 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
       age_[q] = a;
       s = q;
     }
-    if (!removed) mark_[s] = kMigrated;
+    if (removed) {
+      count_cell(element_of(from), -1);
+      continue;
+    }
+    mark_[s] = kMigrated;
+    if (s != from) {
+      const std::uint32_t e0 = element_of(from), e1 = element_of(s);
+      if (e0 != e1) {
+        count_cell(e0, -1);
+        count_cell(e1, 1);
+      }
+    }
   }
 }
 
@@ -484,7 +533,9 @@ void RegenerationModel::end_of_day() {
   // Material update (matrix follows the cell) and ageing; marks cleared for the next day.
   const std::int64_t ne = std::int64_t(element_sites_.size());
 #pragma omp parallel for schedule(dynamic, 64)
-  for (std::int64_t e = 0; e < ne; ++e)
+  for (std::int64_t e = 0; e < ne; ++e) {
+    // An element empty at the start and at the end of the day had no cell change its tissue.
+    if (elem_cells_[std::size_t(e)] == 0 && elem_cells_start_[std::size_t(e)] == 0) continue;
     for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
          ++i) {
       const std::uint32_t s = sites_[i];
@@ -495,6 +546,7 @@ void RegenerationModel::end_of_day() {
       if (age_[s] < 255) ++age_[s];
       mark_[s] = 0;
     }
+  }
 }
 
 void RegenerationModel::step(int day, std::span<const float> stimulus_per_element) {
@@ -504,6 +556,7 @@ void RegenerationModel::step(int day, std::span<const float> stimulus_per_elemen
                                 std::to_string(elements_.size()));
   if (day < 0) throw std::invalid_argument("RegenerationModel::step: negative day");
   const std::size_t ne = elements_.size();
+  elem_cells_start_ = elem_cells_;
   if (stimulus_per_element.empty()) {
     std::fill(phenotype_.begin(), phenotype_.end(), kNoStimulus);
   } else {
@@ -560,32 +613,37 @@ std::array<std::size_t, kNumCellTypes> RegenerationModel::cell_counts() const {
 }
 
 Metrics RegenerationModel::metrics() const {
+  // Elements without cells hold granulation tissue only (their last change was an end-of-day
+  // update or a restore), so only occupied elements are scanned.
   Metrics m;
   std::array<std::size_t, kNumTissueTypes> pore_tissue{};
-  const std::size_t n = sites_.size();
+  const std::int64_t ne = std::int64_t(element_sites_.size());
 #pragma omp parallel
   {
     std::array<std::size_t, kNumCellTypes> cells{};
     std::array<std::size_t, kNumTissueTypes> tis{};
-    std::size_t pores = 0;
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < std::int64_t(n); ++i) {
-      const std::uint32_t s = sites_[std::size_t(i)];
-      ++cells[cell_[s]];
-      if (labels_[s] == std::uint8_t(Label::kPore)) {
-        ++pores;
-        ++tis[tissue_[s]];
+#pragma omp for schedule(dynamic, 64)
+    for (std::int64_t e = 0; e < ne; ++e) {
+      if (elem_cells_[std::size_t(e)] == 0) continue;
+      for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
+           ++i) {
+        const std::uint32_t s = sites_[i];
+        ++cells[cell_[s]];
+        if (labels_[s] == std::uint8_t(Label::kPore)) ++tis[tissue_[s]];
       }
     }
 #pragma omp critical
     {
       for (int t = 0; t < kNumCellTypes; ++t) m.cell_counts[t] += cells[t];
       for (int t = 0; t < kNumTissueTypes; ++t) pore_tissue[t] += tis[t];
-      m.pore_sites += pores;
     }
   }
   m.cell_counts[0] = 0;  // empty sites are not cells
+  m.pore_sites = pore_sites_;
   m.scaffold_sites = scaffold_sites_;
+  std::size_t other = 0;
+  for (int t = 1; t < kNumTissueTypes; ++t) other += pore_tissue[t];
+  pore_tissue[std::size_t(Tissue::kGranulation)] = pore_sites_ - other;
   if (m.pore_sites > 0) {
     const double inv = 1.0 / double(m.pore_sites);
     m.ingrowth = double(pore_tissue[std::size_t(Tissue::kMatureBone)]) * inv;

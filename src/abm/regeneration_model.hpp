@@ -19,6 +19,22 @@
 /// Update order: a cell acts at most once a day (differentiates, dies, divides, is born or migrates).
 /// Migration is a random sequential update: per block, the MSCs in random order, each making its
 /// jumps_per_day jumps to random free face neighbours before the next one moves.
+///
+/// The rules, per FE element e with stimulus phenotype P (R = floor, or stochastic rounding):
+///  - differentiation (day > initial_granulation_days): R(0.3 x eligible) MSCs chosen at random
+///    become favoured_cell(P) (none under resorption); eligible = age >= msc_min_age_days and, by
+///    default, touching a surface. An MSC seeded at day 0 is 5 days old on day 6, so with the
+///    defaults the first differentiation happens on day 7.
+///  - apoptosis (same days): R(rate x count) random cells of each type that P does not favour; MSCs
+///    always die at 0.05; osteoblasts only under resorption unless
+///    osteoblast_apoptosis_outside_bone_stimulus.
+///  - proliferation: R(rate x count) random cells of each type that has not acted try to divide
+///    (MSCs always, the others only when P favours them); the daughter (age 0) takes a random free
+///    face neighbour; no free neighbour, no division.
+///  - migration (MSCs that have not acted): each jump to a random free cell-space face neighbour
+///    (touching a surface, when surface-guided) or out of the tissue region (then removed); a cell
+///    with no such neighbour stops for the day.
+///  - material update: each cell-space site's tissue = matrix_of(cell); ageing: +1 day.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -128,6 +144,9 @@ class RegenerationModel {
   bool touches_surface_now(std::size_t site) const;
   void update_surface_around(std::size_t site);
   void rebuild_surface_bits();
+  std::uint32_t element_of(std::size_t site) const;
+  void count_cell(std::uint32_t element, int delta);
+  void recount_elements();
   void end_of_day();
   double activity(int day) const;
   std::size_t events(double rate, std::size_t count, core::Rng& rng) const;
@@ -149,6 +168,9 @@ class RegenerationModel {
   std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 touches a solid, 13 touches a solid or a differentiated cell (kept current)
 
   std::vector<Span> element_sites_;       ///< per element: range in sites_
+  std::vector<std::uint32_t> elem_cells_;        ///< per element: cells in it now (atomic updates)
+  std::vector<std::uint32_t> elem_cells_start_;  ///< per element: cells at the start of the day
+  std::size_t pore_sites_ = 0;
   std::vector<std::uint32_t> sites_;      ///< cell-space site indices grouped by element
   std::vector<std::uint8_t> phenotype_;   ///< per element, this day's Phenotype (255: no stimulus)
   int block_elements_ = 1;                ///< block edge in elements

@@ -442,3 +442,41 @@ TEST(RegenerationModel, CheckpointRestoreContinuesIdentically) {
 
 }  // namespace
 }  // namespace fgs::abm
+
+namespace fgs::abm {
+namespace {
+
+TEST(RegenerationModel, MetricsAgreeWithADirectCount) {
+  const core::Grid3 g{40, 40, 100, 0.1};
+  const auto lab = testing::defect_lattice(g, 20, 12.0, 18.0, 20.0, 10, 3);
+  RegenerationModel m(g, lab, 4);
+  m.seed_initial_cells();
+  std::vector<float> stim(m.element_grid().size());
+  for (std::size_t e = 0; e < stim.size(); ++e) stim[e] = (e % 3 == 0) ? 0.005f : (e % 3 == 1 ? 0.2f : 2.0f);
+  for (int day = 1; day <= 30; ++day) {
+    m.step(day, stim);
+    if (day % 10) continue;
+    const Metrics met = m.metrics();
+    std::array<std::size_t, kNumCellTypes> cells{};
+    std::array<std::size_t, kNumTissueTypes> tis{};
+    std::size_t pores = 0;
+    for (std::size_t s = 0; s < g.size(); ++s) {
+      ++cells[m.cells()[s]];
+      if (lab[s] == L(core::Label::kPore)) {
+        ++pores;
+        ++tis[m.tissue()[s]];
+        ASSERT_EQ(m.tissue()[s], std::uint8_t(matrix_of(Cell(m.cells()[s]))));
+      }
+    }
+    ASSERT_EQ(met.pore_sites, pores);
+    for (int t = 1; t < kNumCellTypes; ++t) EXPECT_EQ(met.cell_counts[t], cells[t]) << "day " << day;
+    for (int t = 0; t < kNumTissueTypes; ++t)
+      EXPECT_DOUBLE_EQ(met.scaffold_tissue_fractions[t], double(tis[t]) / double(pores));
+    EXPECT_DOUBLE_EQ(met.ingrowth, double(tis[4]) / double(pores));
+    EXPECT_GT(cells[std::size_t(Cell::kMatureOsteoblast)], 0u);
+    EXPECT_GT(cells[std::size_t(Cell::kChondrocyte)], 0u);
+  }
+}
+
+}  // namespace
+}  // namespace fgs::abm
