@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "defect/fe_problem.hpp"
+#include "defect_test_util.hpp"
+#include "fem/elastic_solver.hpp"
+#include "fem/fields.hpp"
+
+using fgs::core::Grid3;
+using fgs::core::Label;
+using namespace fgs::defect;
+
+namespace {
+struct Resultant {
+  std::array<double, 3> force{0, 0, 0}, moment{0, 0, 0};
+};
+// Sum of nodal forces and their moment about (cx, cy, z of each node's plane).
+Resultant resultant(const Grid3& eg, const std::vector<double>& f, double cx, double cy, double cz) {
+  Resultant r;
+  for (int k = 0; k <= eg.nz; ++k)
+    for (int j = 0; j <= eg.ny; ++j)
+      for (int i = 0; i <= eg.nx; ++i) {
+        const std::size_t n = fgs::fem::node_index(eg, i, j, k);
+        const double p[3] = {eg.origin[0] + i * eg.h - cx, eg.origin[1] + j * eg.h - cy, eg.origin[2] + k * eg.h - cz};
+        const double* q = &f[3 * n];
+        for (int c = 0; c < 3; ++c) r.force[c] += q[c];
+        r.moment[0] += p[1] * q[2] - p[2] * q[1];
+        r.moment[1] += p[2] * q[0] - p[0] * q[2];
+        r.moment[2] += p[0] * q[1] - p[1] * q[0];
+      }
+  return r;
+}
+
+DefectModel coarse_model() { return build_defect(test::coarse_spec(0.5), test::disk_scaffold(10.5, 30.0)); }
+}  // namespace
+
+TEST(FeProblem, CouplingForcesAreStaticallyEquivalentToTheLoad) {
+  const DefectModel m = coarse_model();
+  for (int f : {1, 2, 4}) {
+    const FaceNodes face = proximal_face(m, f);
+    const Grid3 eg = m.lattice.coarsened(f);
+    ASSERT_FALSE(face.nodes.empty());
+    EXPECT_DOUBLE_EQ(face.z_mm, 70.0);
+    // The cortical end face area against the annulus (stair-step only).
+    const double annulus = 3.14159265358979 * (10.5 * 10.5 - 7.5 * 7.5);
+    EXPECT_NEAR(face.area_total_mm2, annulus, 0.03 * annulus);
+    EXPECT_NEAR(face.centroid_mm[0], 0.0, 0.05);
+    for (const std::array<double, 3>& axis : {std::array<double, 3>{-1, 0, 0}, {0.6, -0.8, 0}, {1, 1, 0}}) {
+      LoadSpec load{1372.0, 17125.0, axis};
+      const auto forces = coupling_forces(eg, face, load);
+      const Resultant r = resultant(eg, forces, face.centroid_mm[0], face.centroid_mm[1], face.z_mm);
+      const double n = std::hypot(axis[0], axis[1]);
+      EXPECT_NEAR(r.force[0], 0.0, 1e-12);
+      EXPECT_NEAR(r.force[1], 0.0, 1e-12);
+      EXPECT_NEAR(r.force[2], -1372.0, 1e-9);
+      EXPECT_NEAR(r.moment[0], 17125.0 * axis[0] / n, 1e-7);
+      EXPECT_NEAR(r.moment[1], 17125.0 * axis[1] / n, 1e-7);
+      EXPECT_NEAR(r.moment[2], 0.0, 1e-9);
+    }
+  }
+}
+
+TEST(FeProblem, DefaultMomentCompressesTheAnteriorSideAndForcesAreLinear) {
+  const DefectModel m = coarse_model();
+  const int f = 2;
+  const Grid3 eg = m.lattice.coarsened(f);
+  const FaceNodes face = proximal_face(m, f);
+  const auto forces = coupling_forces(eg, face, m.spec.load);
+  // Traction f_z / area is linear in y (no x dependence for a moment about x) and most compressive
+  // at +y.
+  const std::size_t row = std::size_t(eg.nx + 1), layer = row * std::size_t(eg.ny + 1);
+  double min_t = 1e300, min_y = 0, max_t = -1e300, max_y = 0;
+  for (std::size_t q = 0; q < face.nodes.size(); ++q) {
+    const std::size_t in = face.nodes[q] % layer;
+    const double y = eg.origin[1] + double(in / row) * eg.h;
+    const double t = forces[3 * face.nodes[q] + 2] / face.area_mm2[q];
+    if (t < min_t) min_t = t, min_y = y;
+    if (t > max_t) max_t = t, max_y = y;
+  }
+  EXPECT_GT(min_y, 9.0);   // most compressive near the anterior (+y) surface
+  EXPECT_LT(max_y, -9.0);  // least compressive (tension) at the posterior surface
+  EXPECT_LT(min_t, 0.0);
+  EXPECT_GT(max_t, 0.0);   // the moment overcomes the axial load at the posterior side
+  // Pure axial load: uniform traction -F/A.
+  const auto axial = coupling_forces(eg, face, LoadSpec{1000.0, 0.0, {-1, 0, 0}});
+  for (std::size_t q = 0; q < face.nodes.size(); ++q)
+    EXPECT_NEAR(axial[3 * face.nodes[q] + 2] / face.area_mm2[q], -1000.0 / face.area_total_mm2, 1e-9);
+}
+
+TEST(FeProblem, ElasticAndPoroelasticProblemsOfTheModel) {
+  const DefectModel m = coarse_model();
+  const int f = 2;
+  const ElementProperties props = block_average(m.lattice, m.labels, label_materials(m.spec.materials), f);
+  const fgs::fem::ElasticProblem p = make_elastic_problem(m, f, props);
+  const Grid3& eg = p.grid;
+  ASSERT_EQ(p.youngs_MPa.size(), eg.size());
+  ASSERT_EQ(p.fixed.size(), fgs::fem::num_nodes(eg));
+  ASSERT_EQ(p.force_N.size(), 3 * fgs::fem::num_nodes(eg));
+  // Distal face fixed, nothing else.
+  std::size_t fixed = 0;
+  for (int k = 0; k <= eg.nz; ++k)
+    for (int j = 0; j <= eg.ny; ++j)
+      for (int i = 0; i <= eg.nx; ++i) {
+        const auto v = p.fixed[fgs::fem::node_index(eg, i, j, k)];
+        EXPECT_EQ(v, k == 0 ? 7 : 0);
+        fixed += v != 0;
+      }
+  EXPECT_EQ(fixed, std::size_t(eg.nx + 1) * (eg.ny + 1));
+  EXPECT_THROW(make_elastic_problem(m, 1, props), std::invalid_argument);
+
+  const fgs::fem::PoroelasticProblem pp = make_poroelastic_problem(m, f, props, 1.0, 4);
+  ASSERT_EQ(pp.drained.size(), fgs::fem::num_nodes(eg));
+  ASSERT_EQ(pp.biot_alpha.size(), eg.size());
+  // Node on the callus sleeve's outer surface at +x mid-defect (r = 12.5): drained. A node inside the
+  // scaffold pores, and a node on the marrow's cut end face at z = 0, are not.
+  auto node_at = [&](double x, double y, double z) {
+    return fgs::fem::node_index(eg, int(std::lround((x - eg.origin[0]) / eg.h)),
+                                int(std::lround((y - eg.origin[1]) / eg.h)), int(std::lround(z / eg.h)));
+  };
+  EXPECT_EQ(pp.drained[node_at(12.0, 0.0, 35.0)], 0);  // inside the sleeve
+  EXPECT_EQ(pp.drained[node_at(13.0, 0.0, 35.0)], 1);  // outer surface of the sleeve (r 12.5 -> node at 13)
+  EXPECT_EQ(pp.drained[node_at(2.0, 2.0, 35.0)], 0);
+  EXPECT_EQ(pp.drained[node_at(2.0, 2.0, 0.0)], 0);
+  std::size_t drained = 0;
+  for (auto d : pp.drained) drained += d;
+  EXPECT_GT(drained, 500u);
+}
+
+TEST(FeProblem, TheCoarseModelSolvesAndBendsAsLoaded) {
+  // 2 mm elements (1 mm sites, factor 2): about 16 k free dofs, well under a second.
+  const DefectModel m = build_defect(test::coarse_spec(1.0), test::disk_scaffold(10.5, 30.0));
+  const int f = 2;
+  const ElementProperties props = block_average(m.lattice, m.labels, label_materials(m.spec.materials), f);
+  const fgs::fem::ElasticProblem p = make_elastic_problem(m, f, props);
+  fgs::fem::SolverOptions opt;
+  opt.relative_tolerance = 1e-6;
+  opt.threads = 1;
+  const fgs::fem::ElasticSolution sol = fgs::fem::solve_elastic(p, opt);
+  ASSERT_EQ(sol.status, fgs::core::SolveStatus::kConverged) << sol.iterations << " " << sol.relative_residual;
+  const fgs::fem::ElementFields fields = fgs::fem::element_fields(p, sol.displacement_mm);
+  // In the proximal cortex (z 55..65), the anterior (+y) wall is more stressed than the posterior.
+  const Grid3& eg = p.grid;
+  auto vm_at = [&](double x, double y, double z) {
+    return fields.von_mises_MPa[eg.index(int((x - eg.origin[0]) / eg.h), int((y - eg.origin[1]) / eg.h), int(z / eg.h))];
+  };
+  EXPECT_GT(vm_at(0.5, 9.5, 60.5), vm_at(0.5, -9.5, 60.5));
+  // The proximal end moves down (compression) on average.
+  const FaceNodes face = proximal_face(m, f);
+  double uz = 0;
+  for (std::size_t q = 0; q < face.nodes.size(); ++q) uz += face.area_mm2[q] * sol.displacement_mm[3 * face.nodes[q] + 2];
+  EXPECT_LT(uz / face.area_total_mm2, 0.0);
+}
