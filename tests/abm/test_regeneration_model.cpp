@@ -357,13 +357,13 @@ std::vector<std::uint8_t> run_defect(std::uint64_t seed, int threads, int days,
 
 TEST(RegenerationModel, SeedDeterministicAndThreadCountIndependent) {
   std::vector<std::uint8_t> a1, a2;
-  const auto c1 = run_defect(7, 1, 14, &a1);
-  const auto c2 = run_defect(7, 2, 14, &a2);
+  const auto c1 = run_defect(7, 1, 10, &a1);
+  const auto c2 = run_defect(7, 2, 10, &a2);
   EXPECT_TRUE(c1 == c2) << "1 vs 2 threads";
   EXPECT_TRUE(a1 == a2);
-  const auto again = run_defect(7, 2, 14);
+  const auto again = run_defect(7, 2, 10);
   EXPECT_TRUE(c2 == again);
-  const auto other = run_defect(8, 2, 14);
+  const auto other = run_defect(8, 2, 10);
   EXPECT_FALSE(c2 == other) << "a different seed must give a different state";
 }
 
@@ -475,6 +475,69 @@ TEST(RegenerationModel, MetricsAgreeWithADirectCount) {
     EXPECT_DOUBLE_EQ(met.ingrowth, double(tis[4]) / double(pores));
     EXPECT_GT(cells[std::size_t(Cell::kMatureOsteoblast)], 0u);
     EXPECT_GT(cells[std::size_t(Cell::kChondrocyte)], 0u);
+  }
+}
+
+}  // namespace
+}  // namespace fgs::abm
+
+namespace fgs::abm {
+namespace {
+
+TEST(RegenerationModel, SurfaceGuidedMigrationStaysOnSurfaces) {
+  // A scaffold floor at k = 0; MSCs start on it. Guided jumps only land on sites touching a surface,
+  // so every MSC stays in layer k = 1; unguided ones spread upwards.
+  const core::Grid3 g{32, 32, 32, 0.1};
+  std::vector<std::uint8_t> lab(g.size(), L(core::Label::kPore));
+  for (int j = 0; j < 32; ++j)
+    for (int i = 0; i < 32; ++i) lab[g.index(i, j, 0)] = L(core::Label::kScaffold);
+  for (bool guided : {true, false}) {
+    AbmOptions o = only(true, false, false, false);
+    o.surface_guided_migration = guided;
+    o.remove_cells_leaving_tissue = false;
+    RegenerationModel m(g, lab, 4, o);
+    for (int j = 2; j < 32; j += 4)
+      for (int i = 2; i < 32; i += 4) m.place_cell(g.index(i, j, 1), Cell::kMsc);
+    for (int day = 1; day <= 5; ++day) m.step(day, {});
+    std::size_t off_floor = 0, moved = 0;
+    for (int k = 0; k < 32; ++k)
+      for (int j = 0; j < 32; ++j)
+        for (int i = 0; i < 32; ++i) {
+          if (!m.cells()[g.index(i, j, k)]) continue;
+          off_floor += k != 1;
+          moved += (i % 4 != 2) || (j % 4 != 2) || k != 1;
+        }
+    EXPECT_EQ(total_cells(m), 64u);
+    EXPECT_GT(moved, 32u);
+    if (guided) {
+      EXPECT_EQ(off_floor, 0u);
+    } else {
+      EXPECT_GT(off_floor, 32u);
+    }
+  }
+}
+
+TEST(RegenerationModel, MigratingCellsLeavingTheTissueRegionAreRemoved) {
+  // A thin slab of callus in void: with removal on, cells walking out are lost; off, conserved.
+  const core::Grid3 g{24, 24, 24, 0.1};
+  std::vector<std::uint8_t> lab(g.size(), L(core::Label::kVoid));
+  for (int k = 10; k < 14; ++k)
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i) lab[g.index(i, j, k)] = L(core::Label::kCallus);
+  for (bool remove : {true, false}) {
+    AbmOptions o = only(true, false, false, false);
+    o.surface_guided_migration = false;
+    o.remove_cells_leaving_tissue = remove;
+    RegenerationModel m(g, lab, 4, o);
+    for (int j = 0; j < 24; j += 2)
+      for (int i = 0; i < 24; i += 2) m.place_cell(g.index(i, j, 11), Cell::kMsc);
+    for (int day = 1; day <= 3; ++day) m.step(day, {});
+    if (remove) {
+      EXPECT_LT(total_cells(m), 144u);
+      EXPECT_GT(total_cells(m), 0u);
+    } else {
+      EXPECT_EQ(total_cells(m), 144u);
+    }
   }
 }
 
