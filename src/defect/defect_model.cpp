@@ -70,29 +70,34 @@ DefectModel build_defect(const DefectSpec& spec, const ScaffoldVoxelizer& voxeli
   }
   const double rscrew = 0.5 * spec.screws.diameter_mm;
 
+  const std::uint8_t canal = spec.marrow ? u8(Label::kMarrow) : u8(Label::kVoid);
   for (int k = 0; k < m.proximal_end_k; ++k) {
     const double z = (k + 0.5) * h;
     const bool in_defect = k >= m.defect_k0 && k < m.defect_k1;
     const bool in_sleeve = z >= z_d0 - overlap && z <= z_d1 + overlap;
     const bool in_plate_z = z >= plate_z0 && z <= plate_z1;
+    // Half-width in y of the screw cut by this layer (at most one screw per layer: they are at least a
+    // diameter apart), or < 0 if none.
+    double screw_y2 = -1.0;
+    for (double zs : screw_z) screw_y2 = std::max(screw_y2, rscrew * rscrew - (z - zs) * (z - zs));
     for (int j = 0; j < g.ny; ++j) {
       const double y = g.origin[1] + (j + 0.5) * h;
+      const bool plate_row = in_plate_z && std::abs(y) <= half_w;
+      const bool screw_row = screw_y2 >= 0.0 && y * y <= screw_y2;
       std::uint8_t* row = &m.labels[g.index(0, j, k)];
       for (int i = 0; i < g.nx; ++i) {
         const double x = g.origin[0] + (i + 0.5) * h;
-        const double r = std::sqrt(x * x + y * y);
+        const double r2 = x * x + y * y;
         std::uint8_t lab = u8(Label::kVoid);
         if (in_defect) {
-          if (r < rc) lab = u8(Label::kCallus);
+          if (r2 < rc * rc) lab = u8(Label::kCallus);
         } else {
-          if (r < ri) lab = spec.marrow ? u8(Label::kMarrow) : u8(Label::kVoid);
-          else if (r < ro) lab = u8(Label::kCortical);
-          else if (in_sleeve && r < rc) lab = u8(Label::kCallus);
+          if (r2 < ri * ri) lab = canal;
+          else if (r2 < ro * ro) lab = u8(Label::kCortical);
+          else if (in_sleeve && r2 < rc * rc) lab = u8(Label::kCallus);
         }
-        if (in_plate_z && x <= -plate_in && x >= -plate_out && std::abs(y) <= half_w) lab = u8(Label::kPlate);
-        if (x >= -plate_out && x <= ro)
-          for (double zs : screw_z)
-            if (y * y + (z - zs) * (z - zs) <= rscrew * rscrew) lab = u8(Label::kScrew);
+        if (plate_row && x <= -plate_in && x >= -plate_out) lab = u8(Label::kPlate);
+        if (screw_row && x >= -plate_out && x <= ro) lab = u8(Label::kScrew);
         row[i] = lab;
       }
     }

@@ -55,26 +55,8 @@ ElementProperties block_average(const core::Grid3& lattice, std::span<const std:
                        storage_per_MPa(m), m.youngs_MPa > 0.0});
   ElementProperties out;
   out.grid = lattice.coarsened(factor);
-  const std::size_t ne = out.grid.size();
-  // Sums per element; 6 accumulators + count.
-  std::vector<double> sum(ne * 6, 0.0);
-  std::vector<std::uint32_t> filled(ne, 0);
-  for_each_site(lattice, factor, [&](std::size_t e, std::size_t s) {
-    const std::uint8_t id = material_id[s];
-    if (id >= derived.size())
-      throw std::invalid_argument("block_average: material id " + std::to_string(id) + " outside the table");
-    const Derived& d = derived[id];
-    if (!d.filled) return;
-    double* a = &sum[6 * e];
-    a[0] += d.e;
-    a[1] += d.nu;
-    a[2] += d.k;
-    a[3] += d.n;
-    a[4] += d.alpha;
-    a[5] += d.storage;
-    ++filled[e];
-  });
-  const double sites = double(factor) * factor * factor;
+  const core::Grid3& eg = out.grid;
+  const std::size_t ne = eg.size();
   out.youngs_MPa.resize(ne);
   out.poisson.resize(ne);
   out.permeability_mm4_per_Ns.resize(ne);
@@ -82,21 +64,52 @@ ElementProperties block_average(const core::Grid3& lattice, std::span<const std:
   out.biot_alpha.resize(ne);
   out.storage_per_MPa.resize(ne);
   out.filled_fraction.resize(ne);
-  for (std::size_t e = 0; e < ne; ++e) {
-    const double* a = &sum[6 * e];
-    const double c = filled[e];
-    out.youngs_MPa[e] = float(a[0] / sites);
-    out.filled_fraction[e] = float(c / sites);
-    if (c == 0) {
-      out.poisson[e] = 0.0f;
-      out.permeability_mm4_per_Ns[e] = out.porosity[e] = out.biot_alpha[e] = out.storage_per_MPa[e] = 0.0f;
-      continue;
+  const double sites = double(factor) * factor * factor;
+  // One layer of elements at a time: sums of 6 properties and the filled count per element.
+  const std::size_t layer = std::size_t(eg.nx) * std::size_t(eg.ny);
+  std::vector<double> sum(layer * 6);
+  std::vector<std::uint32_t> filled(layer);
+  for (int ke = 0; ke < eg.nz; ++ke) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    std::fill(filled.begin(), filled.end(), 0u);
+    for (int k = ke * factor; k < (ke + 1) * factor; ++k)
+      for (int j = 0; j < lattice.ny; ++j) {
+        const std::size_t erow = std::size_t(j / factor) * std::size_t(eg.nx);
+        const std::uint8_t* ids = material_id.data() + lattice.index(0, j, k);
+        for (int i = 0; i < lattice.nx; ++i) {
+          const std::uint8_t id = ids[i];
+          if (id >= derived.size())
+            throw std::invalid_argument("block_average: material id " + std::to_string(id) + " outside the table");
+          const Derived& d = derived[id];
+          if (!d.filled) continue;
+          const std::size_t e = erow + std::size_t(i / factor);
+          double* a = &sum[6 * e];
+          a[0] += d.e;
+          a[1] += d.nu;
+          a[2] += d.k;
+          a[3] += d.n;
+          a[4] += d.alpha;
+          a[5] += d.storage;
+          ++filled[e];
+        }
+      }
+    for (std::size_t q = 0; q < layer; ++q) {
+      const std::size_t e = std::size_t(ke) * layer + q;
+      const double* a = &sum[6 * q];
+      const double c = filled[q];
+      out.youngs_MPa[e] = float(a[0] / sites);
+      out.filled_fraction[e] = float(c / sites);
+      if (c == 0) {
+        out.poisson[e] = 0.0f;
+        out.permeability_mm4_per_Ns[e] = out.porosity[e] = out.biot_alpha[e] = out.storage_per_MPa[e] = 0.0f;
+        continue;
+      }
+      out.poisson[e] = float(a[1] / c);
+      out.permeability_mm4_per_Ns[e] = float(a[2] / c);
+      out.porosity[e] = float(a[3] / c);
+      out.biot_alpha[e] = float(a[4] / c);
+      out.storage_per_MPa[e] = float(a[5] / c);
     }
-    out.poisson[e] = float(a[1] / c);
-    out.permeability_mm4_per_Ns[e] = float(a[2] / c);
-    out.porosity[e] = float(a[3] / c);
-    out.biot_alpha[e] = float(a[4] / c);
-    out.storage_per_MPa[e] = float(a[5] / c);
   }
   return out;
 }
