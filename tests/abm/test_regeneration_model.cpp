@@ -17,6 +17,15 @@ using core::Grid3;
 using core::Label;
 using testing::L;
 
+// Tests run single-threaded unless they compare thread counts themselves (they set 1 and 2 and
+// restore), so a busy machine's scheduling does not stretch the other tests.
+class SingleThreadEnvironment : public ::testing::Environment {
+ public:
+  void SetUp() override { omp_set_num_threads(1); }
+};
+[[maybe_unused]] const auto* const kSingleThread =
+    ::testing::AddGlobalTestEnvironment(new SingleThreadEnvironment);
+
 // Rules off except the ones a test switches on.
 AbmOptions only(bool migration, bool proliferation, bool differentiation, bool apoptosis) {
   AbmOptions o;
@@ -538,6 +547,68 @@ TEST(RegenerationModel, MigratingCellsLeavingTheTissueRegionAreRemoved) {
     } else {
       EXPECT_EQ(total_cells(m), 144u);
     }
+  }
+}
+
+}  // namespace
+}  // namespace fgs::abm
+
+namespace fgs::abm {
+namespace {
+
+TEST(RegenerationModel, ThreadCountIndependentForEveryFeFactor) {
+  // Lattice 30^3 with scaffold pillars and a cortical floor, k = 1, 2, 5 and both
+  // roundings: 1 and 2 threads give the same state.
+  const core::Grid3 g{30, 30, 30, 0.1};
+  std::vector<std::uint8_t> lab(g.size(), L(core::Label::kPore));
+  for (int k = 0; k < 30; ++k)
+    for (int j = 0; j < 30; ++j)
+      for (int i = 0; i < 30; ++i) {
+        if (k == 0) lab[g.index(i, j, k)] = L(core::Label::kCortical);
+        else if (i % 7 < 2 && j % 7 < 2) lab[g.index(i, j, k)] = L(core::Label::kScaffold);
+        else if (i > 26) lab[g.index(i, j, k)] = L(core::Label::kVoid);
+      }
+  for (int k : {1, 2, 5})
+    for (auto rounding : {EventRounding::kFloor, EventRounding::kStochastic}) {
+      std::vector<std::uint8_t> result[2];
+      for (int threads : {1, 2}) {
+        const int before = omp_get_max_threads();
+        omp_set_num_threads(threads);
+        AbmOptions o;
+        o.rounding = rounding;
+        RegenerationModel m(g, lab, k, o);
+        for (int j = 0; j < 30; ++j)
+          for (int i = 0; i < 30; ++i)
+            if (lab[g.index(i, j, 1)] == L(core::Label::kPore)) m.place_cell(g.index(i, j, 1), Cell::kMsc, 3);
+        std::vector<float> stim(m.element_grid().size());
+        for (std::size_t e = 0; e < stim.size(); ++e) stim[e] = (e % 4 == 0) ? 2.0f : 0.3f;
+        for (int day = 1; day <= 7; ++day) m.step(day, stim);
+        omp_set_num_threads(before);
+        result[threads - 1] = m.cells();
+        // (k = 1 with floor rounding: floor(0.3 x 1) = 0, nothing ever differentiates.)
+        if (k > 1 || rounding == EventRounding::kStochastic) {
+          EXPECT_GT(std::count(result[threads - 1].begin(), result[threads - 1].end(),
+                               std::uint8_t(Cell::kMatureOsteoblast)), 0)
+              << "k " << k;
+        }
+      }
+      EXPECT_TRUE(result[0] == result[1]) << "k " << k;
+    }
+}
+
+TEST(RegenerationModel, ReducedActivityAfterTheGivenDay) {
+  const core::Grid3 g{8, 8, 8, 0.1};
+  AbmOptions o = only(false, false, true, false);
+  o.differentiation_on_surfaces_only = false;
+  o.reduced_activity_after_days = 10;
+  o.reduced_activity_factor = 0.5;
+  const std::vector<float> stim = {0.2f};
+  for (int day : {10, 11}) {
+    RegenerationModel m(g, testing::uniform_box(g, core::Label::kPore), 8, o);
+    for (std::size_t s = 0; s < g.size(); ++s) m.place_cell(s, Cell::kMsc, 20);
+    m.step(day, stim);
+    // 512 MSCs: floor(0.3 x 512) = 153 on day 10, floor(0.15 x 512) = 76 after it.
+    EXPECT_EQ(count(m, Cell::kMatureOsteoblast), day == 10 ? 153u : 76u);
   }
 }
 
