@@ -42,7 +42,7 @@ double ray_to_surface(const double* c, const double* d, double t) {
 double gyroid_room_radius(double t) {
   if (t >= 1.5) return 0.0;
   const double c[3] = {M_PI / 4, M_PI / 4, M_PI / 4};
-  const int n = 1200;
+  const int n = 400;
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   double best = 1e300, best_theta = 0.0, best_phi = 0.0;
   for (int i = 0; i < n; ++i) {

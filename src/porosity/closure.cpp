@@ -186,25 +186,30 @@ ClosureResult close(const Design& design, const ClosureOptions& options) {
   ClosureResult res = close_model(design, options, target + design.closure.model_offset);
   res.initial_value = get_slot(design);
   if (options.voxel_mm <= 0.0 || res.status != core::SolveStatus::kConverged) return res;
-  for (int it = 0;; ++it) {
-    res.voxel_grid = scaffold_grid(res.solved, options.voxel_mm);
-    res.voxel_labels.assign(res.voxel_grid.size(), std::uint8_t(core::Label::kVoid));
-    voxelize(res.solved, res.voxel_grid, res.voxel_labels);
-    res.voxel_porosity = count_labels(res.voxel_labels).porosity();
-    const double miss = res.voxel_porosity - target;
-    if (std::abs(miss) <= options.voxel_tolerance || it >= options.voxel_iterations) break;
-    Design next = res.design;
-    next.closure.model_offset = std::clamp(next.closure.model_offset - miss, -0.05, 0.05);
-    if (next.closure.target_porosity + next.closure.model_offset <= 0.0 ||
-        next.closure.target_porosity + next.closure.model_offset >= 1.0)
-      break;
-    ClosureResult again = close_model(next, options, target + next.closure.model_offset);
-    if (again.status != core::SolveStatus::kConverged) break;  // keep the last converged result
-    const int corrections = res.voxel_corrections + 1;
-    const double initial = res.initial_value;
-    res = std::move(again);
-    res.voxel_corrections = corrections;
-    res.initial_value = initial;
+  // Fixed-point iteration on the model offset; the voxel porosity jumps where strut layers enter or
+  // leave the envelope, so the iterate closest to the target is kept.
+  auto check = [&](ClosureResult& r) {
+    r.voxel_grid = scaffold_grid(r.solved, options.voxel_mm);
+    r.voxel_labels.assign(r.voxel_grid.size(), std::uint8_t(core::Label::kVoid));
+    voxelize(r.solved, r.voxel_grid, r.voxel_labels);
+    r.voxel_porosity = count_labels(r.voxel_labels).porosity();
+  };
+  check(res);
+  ClosureResult current = res;
+  for (int it = 0; it < options.voxel_iterations; ++it) {
+    if (std::abs(res.voxel_porosity - target) <= options.voxel_tolerance) break;
+    Design next = current.design;
+    next.closure.model_offset =
+        std::clamp(next.closure.model_offset - (current.voxel_porosity - target), -0.05, 0.05);
+    const double model_target = target + next.closure.model_offset;
+    if (model_target <= 0.0 || model_target >= 1.0) break;
+    ClosureResult again = close_model(next, options, model_target);
+    if (again.status != core::SolveStatus::kConverged) break;
+    check(again);
+    again.voxel_corrections = it + 1;
+    again.initial_value = res.initial_value;
+    current = again;
+    if (std::abs(again.voxel_porosity - target) < std::abs(res.voxel_porosity - target)) res = std::move(again);
   }
   return res;
 }
@@ -317,7 +322,7 @@ ClosureResult close_model(const Design& design, const ClosureOptions& options, d
   // 3. Ceres: one residual, one bounded parameter. A start already at the target is kept as is, so
   //    a solved design closes to exactly the same geometry.
   double x = std::clamp(res.initial_value, lo, hi);
-  if (x == res.initial_value && std::abs(porosity_at(x) - target) <= 1e-13) {
+  if (x == res.initial_value && std::abs(porosity_at(x) - target) <= 1e-11) {
     res.value = x;
     res.model_porosity = porosity_at(x);
     res.ceres_summary = "start value already at the target (no iterations)";

@@ -23,8 +23,11 @@ struct ClosureOptions {
   int bound_samples = 100;       ///< samples of the variable when locating the feasible interval
   /// > 0: voxel check. After solving, voxelise the scaffold at this edge [mm]; while the voxelised
   /// porosity misses the target by more than voxel_tolerance, shift the model target by the miss
-  /// (design.closure.model_offset) and solve again, at most voxel_iterations times. The smooth
-  /// model neglects where the discrete struts fall relative to the envelope and the voxel grid.
+  /// (design.closure.model_offset) and solve again, at most voxel_iterations times, keeping the
+  /// iterate closest to the target. The smooth model neglects where the discrete struts fall
+  /// relative to the envelope and the voxel grid; with graded cell size whole strut layers enter or
+  /// leave the envelope as the variable changes, so the voxel porosity jumps and may stay outside
+  /// the tolerance (reported in voxel_porosity).
   double voxel_mm = 0.0;
   double voxel_tolerance = 0.0025;  ///< allowed |voxel porosity - target| (0.25 percentage points)
   int voxel_iterations = 4;
@@ -42,7 +45,7 @@ struct ClosureResult {
   double target_porosity = 0.0;
   double model_target = 0.0;       ///< target of the smooth model: target + design.closure.model_offset
   double voxel_porosity = -1.0;    ///< voxelised porosity (voxel check only; -1 if not checked)
-  int voxel_corrections = 0;       ///< re-solves made by the voxel check
+  int voxel_corrections = 0;       ///< voxel-check re-solves before the kept iterate
   core::Grid3 voxel_grid;          ///< voxel check: the grid (geometry::scaffold_grid) ...
   std::vector<std::uint8_t> voxel_labels;  ///< ... and its labels (voxel_grid.size(), x fastest)
   std::string ceres_summary;       ///< Ceres BriefReport (empty if Ceres was not run)
