@@ -24,6 +24,9 @@ using Vec = std::vector<double>;
 
 int resolve_threads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
 
+// Threads for a loop over n entries: small loops run serially (a parallel region costs more than it saves).
+int threads_for(std::size_t n, int nt) { return n < 50000 ? 1 : nt; }
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -33,6 +36,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 constexpr std::size_t kChunk = 8192;
 
 double dot(const Vec& a, const Vec& b, int nt) {
+  nt = threads_for(a.size(), nt);
   const std::size_t n = a.size(), nchunks = (n + kChunk - 1) / kChunk;
   std::vector<double> part(nchunks, 0.0);
 #pragma omp parallel for schedule(static) num_threads(nt)
@@ -49,6 +53,7 @@ double dot(const Vec& a, const Vec& b, int nt) {
 
 // y = a*x + b*y
 void axpby(double a, const Vec& x, double b, Vec& y, int nt) {
+  nt = threads_for(x.size(), nt);
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(x.size()); ++i) y[i] = a * x[i] + b * y[i];
 }
@@ -207,6 +212,7 @@ void build_slabs(Level& L) {
 // no node and every node accumulates its contributions in the same order for any thread count.
 template <class Body>
 void for_elements_colored(const Level& L, int nt, Body&& body) {
+  nt = threads_for(L.ndof, nt);
   for (int phase = 0; phase < 2; ++phase) {
     const int layers = (L.nz - phase + 1) / 2;
 #pragma omp parallel for schedule(static, 1) num_threads(nt)
@@ -270,6 +276,7 @@ FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_
 
 // y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere.
 void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
+  nt = threads_for(L.ndof, nt);
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
   const auto off = node_offsets(L.nx1, L.ny1);
@@ -505,6 +512,7 @@ Level coarsen(Level& F, int nt) {
 
 // xf += P xc on the free fine dofs.
 void prolong_add(const Level& F, const Level& C, const Vec& xc, Vec& xf, int nt) {
+  nt = threads_for(F.ndof, nt);
   (void)C;
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::ptrdiff_t n = 0; n < std::ptrdiff_t(F.nnodes); ++n) {
@@ -521,6 +529,7 @@ void prolong_add(const Level& F, const Level& C, const Vec& xc, Vec& xf, int nt)
 
 // rc = P^T rf (rf is 0 on non-free fine dofs), masked by C.free.
 void restrict_to(const Level& F, const Level& C, const Vec& rf, Vec& rc, int nt) {
+  nt = threads_for(F.ndof, nt);
   rc.resize(C.ndof);
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::ptrdiff_t m = 0; m < std::ptrdiff_t(C.nnodes); ++m) {
@@ -788,6 +797,7 @@ struct ElasticSolver::Impl {
 
   void chebyshev(std::size_t l, bool zero_init) const {
     const Level& L = levels[l];
+    const int nt = threads_for(L.ndof, this->nt);
     const double hi = 1.1 * L.lmax, lo = L.lmax / opt.smoother_range;
     const double theta = 0.5 * (hi + lo), delta = 0.5 * (hi - lo);
     const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
@@ -840,6 +850,7 @@ struct ElasticSolver::Impl {
 
   void precondition(const Vec& in, Vec& out) const {
     const Level& F = levels[0];
+    const int nt = threads_for(F.ndof, this->nt);
     out.resize(F.ndof);
     if (opt.preconditioner == Preconditioner::kJacobi) {
 #pragma omp parallel for schedule(static) num_threads(nt)
