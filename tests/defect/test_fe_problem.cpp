@@ -6,6 +6,7 @@
 #include "defect_test_util.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/fields.hpp"
+#include "fem/poroelastic.hpp"
 
 using fgs::core::Grid3;
 using fgs::core::Label;
@@ -150,4 +151,40 @@ TEST(FeProblem, TheCoarseModelSolvesAndBendsAsLoaded) {
   double uz = 0;
   for (std::size_t q = 0; q < face.nodes.size(); ++q) uz += face.area_mm2[q] * sol.displacement_mm[3 * face.nodes[q] + 2];
   EXPECT_LT(uz / face.area_total_mm2, 0.0);
+}
+
+TEST(FeProblem, TheCoarsePoroelasticModelSolves) {
+  // A short version of the case (12 mm defect, 9 mm segments, one screw each) with 3 mm elements:
+  // about 3 k unknowns for the direct coupled solve.
+  DefectSpec s = test::coarse_spec(1.0);
+  s.mesh.grid_multiple = 6;
+  s.mesh.fe_factor = 3;
+  s.distal_segment_mm = s.proximal_segment_mm = 9.0;
+  s.defect_length_mm = s.scaffold_height_mm = 12.0;
+  s.plate.length_mm = 30.0;
+  s.screws.count_per_segment = 1;
+  s.screws.positions_mm = {4.0};
+  const DefectModel m = build_defect(s, test::disk_scaffold(10.5, 12.0));
+  const int f = 3;
+  const ElementProperties props = block_average(m.lattice, m.labels, label_materials(m.spec.materials), f);
+  const fgs::fem::PoroelasticProblem p = make_poroelastic_problem(m, f, props, 1.0, 2);
+  fgs::fem::PoroelasticOptions opt;
+  opt.linear_solver = fgs::fem::PoroLinearSolver::kDirect;
+  const fgs::fem::PoroelasticSolution sol = fgs::fem::solve_poroelastic(p, opt);
+  ASSERT_EQ(sol.status, fgs::core::SolveStatus::kConverged);
+  // The callus around the scaffold at mid-defect is strained and carries fluid pressure; the fields
+  // are finite everywhere.
+  const Grid3& eg = p.solid.grid;
+  double callus_strain = 0, callus_p = 0;
+  for (std::size_t e = 0; e < eg.size(); ++e) {
+    ASSERT_TRUE(std::isfinite(sol.octahedral_shear_strain[e]));
+    ASSERT_TRUE(std::isfinite(sol.fluid_velocity_mm_per_s[e]));
+    ASSERT_GE(sol.fluid_velocity_mm_per_s[e], 0.0f);
+    if (p.solid.youngs_MPa[e] > 0 && p.solid.youngs_MPa[e] < 1.0f) {
+      callus_strain = std::max(callus_strain, double(sol.octahedral_shear_strain[e]));
+      callus_p = std::max(callus_p, std::abs(double(sol.pore_pressure_MPa[e])));
+    }
+  }
+  EXPECT_GT(callus_strain, 0.0);
+  EXPECT_GT(callus_p, 0.0);
 }
