@@ -1,0 +1,160 @@
+// fgscaffold stress <design.toml>: the scaffold's von Mises stress in the plated defect under gait load.
+//
+//   fgscaffold stress designs/radial_type1.toml
+//   fgscaffold stress designs/axial_uniform.toml --element-mm 0.4 --defect designs/defects/ovine_femur_30mm.toml
+//
+// Steps: 1 read design and defect (strict), 2 porosity closure, 3 defect lattice with the scaffold in it,
+// 4 day-0 element properties (rule of mixtures), 5 elastic solve (multigrid PCG), 6 stress report (peak,
+// 99th / 99.9th volume percentiles, peak location and quadrant), 7 stress.json, x–z / y–z maps, .vti.
+#include <cmath>
+
+#include "cli/command.hpp"
+#include "cli/section_maps.hpp"
+#include "core/error.hpp"
+#include "evaluate/scaffold_case.hpp"
+#include "evaluate/stress_analysis.hpp"
+#include "io/defect_io.hpp"
+#include "io/design_io.hpp"
+#include "io/image.hpp"
+#include "io/plot.hpp"
+#include "io/run_folder.hpp"
+#include "io/strict_toml.hpp"
+#include "io/vti.hpp"
+
+namespace fgs::cli {
+namespace {
+
+struct StressOptions {
+  std::string defect = "designs/defects/ovine_femur_30mm.toml";
+  double element_mm = 0.0;  // 0: the defect file's mesh.fe_factor
+  double tolerance = 1e-8;
+  bool jacobi = false;
+  bool no_vti = false;
+};
+StressOptions s_opts;
+
+nlohmann::json report_json(const defect::StressReport& r) {
+  return {{"max_MPa", r.max_MPa},
+          {"p99_MPa", r.p99_MPa},
+          {"p999_MPa", r.p999_MPa},
+          {"peak_mm", r.peak_mm},
+          {"peak_quadrant", r.quadrant},
+          {"scaffold_elements", r.scaffold_elements},
+          {"scaffold_volume_mm3", r.scaffold_volume_mm3}};
+}
+
+/// Resolve the FE factor from --element-mm (must be an integer multiple of the lattice spacing).
+int fe_factor_for(const defect::DefectSpec& spec, double element_mm) {
+  if (element_mm <= 0) return spec.mesh.fe_factor;
+  const double ratio = element_mm / spec.mesh.lattice_mm;
+  const int k = int(std::lround(ratio));
+  if (k < 1 || std::abs(ratio - k) > 1e-6 || spec.mesh.grid_multiple % k != 0)
+    throw core::InputError("", "--element-mm", io::format_number(element_mm),
+                           "must be lattice_mm times a divisor of mesh.grid_multiple (" +
+                               std::to_string(spec.mesh.grid_multiple) + ")");
+  return k;
+}
+
+int run_stress(const CommonOptions& common) {
+  const StressOptions opt = s_opts;
+  // 1. Inputs.
+  const geometry::Design design = io::load_design(common.input);
+  const defect::DefectSpec spec = io::load_defect(opt.defect);
+  const int k = fe_factor_for(spec, opt.element_mm);
+  if (!(opt.tolerance > 0 && opt.tolerance < 1))
+    throw core::InputError("", "--tolerance", io::format_number(opt.tolerance), "must be in (0, 1)");
+
+  // 2–3. Closure and defect lattice.
+  progress(common, "stress " + design.name + ": porosity closure and defect lattice");
+  evaluate::ScaffoldCase c = evaluate::build_case(design, spec);
+  if (!c.feasible) throw core::InputError(common.input, "", "", "design infeasible: " + c.infeasible_reason);
+
+  // 4–6. Properties, solve, report.
+  progress(common, "stress " + design.name + ": elastic solve at " +
+                       io::format_number(k * spec.mesh.lattice_mm) + " mm elements");
+  fem::SolverOptions solver;
+  solver.relative_tolerance = opt.tolerance;
+  solver.threads = common.threads;
+  if (opt.jacobi) solver.preconditioner = fem::Preconditioner::kJacobi;
+  const auto props = evaluate::day0_properties(c.model, k);
+  const evaluate::StressAnalysis a = evaluate::analyse_stress(c.model, props, k, solver);
+  if (a.solution.status != core::SolveStatus::kConverged)
+    throw std::runtime_error("elastic solve did not converge: relative residual " +
+                             io::format_number(a.solution.relative_residual) + " after " +
+                             std::to_string(a.solution.iterations) + " iterations");
+  progress(common, "stress " + design.name + ": peak " + io::format_number(std::round(a.report.max_MPa * 10) / 10) +
+                       " MPa, p99 " + io::format_number(std::round(a.report.p99_MPa * 10) / 10) + " MPa",
+           true);
+
+  // 7. Outputs.
+  io::RunFolder run(common.run_dir());
+  const core::Grid3& g = a.problem.grid;
+  const auto& box = c.model.scaffold_box;
+  const int i0 = box.lo[0] / k, i1 = (box.hi[0] + k - 1) / k;
+  const int j0 = box.lo[1] / k, j1 = (box.hi[1] + k - 1) / k;
+  const int k0 = box.lo[2] / k, k1 = (box.hi[2] + k - 1) / k;
+  const int jmid = cell_at(g, 1, c.model.scaffold_origin_mm[1] + 0.5 * g.h);
+  const int imid = cell_at(g, 0, c.model.scaffold_origin_mm[0] + 0.5 * g.h);
+  const double vmax = a.report.max_MPa > 0 ? a.report.max_MPa : 1.0;
+  const int ppc = std::max(2, 600 / std::max(1, k1 - k0));
+  const Section xz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, false, jmid, i0, i1, k0, k1);
+  const Section yz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, true, imid, j0, j1, k0, k1);
+  run.write("stress_xz.png", io::encode_png(io::scalar_map(xz.values, xz.w, xz.h, 0.0, vmax,
+                                                           design.name + ": von Mises, x-z mid-plane (+x right)",
+                                                           "MPa", ppc, &xz.mask)));
+  run.write("stress_yz.png", io::encode_png(io::scalar_map(yz.values, yz.w, yz.h, 0.0, vmax,
+                                                           design.name + ": von Mises, y-z mid-plane (+y right)",
+                                                           "MPa", ppc, &yz.mask)));
+  if (!opt.no_vti) {
+    run.write("fields.vti", io::encode_vti(g, {{"scaffold_fraction", &a.scaffold_fraction, 1},
+                                               {"youngs_MPa", &a.problem.youngs_MPa, 1},
+                                               {"von_mises_MPa", &a.element_von_mises_MPa, 1},
+                                               {"scaffold_von_mises_MPa", &a.scaffold_von_mises_MPa, 1},
+                                               {"octahedral_shear_strain", &a.octahedral_shear_strain, 1}}));
+  }
+  nlohmann::json out;
+  out["design"] = design.name;
+  out["defect"] = spec.name;
+  out["units"] = {{"stress", "MPa"}, {"length", "mm"}};
+  out["element_mm"] = k * spec.mesh.lattice_mm;
+  out["lattice_mm"] = spec.mesh.lattice_mm;
+  out["porosity"] = {{"target", c.closure.target_porosity},
+                     {"model", c.closure.model_porosity},
+                     {"voxel_in_defect", c.voxel_porosity}};
+  out["scaffold_von_mises"] = report_json(a.report);
+  out["scaffold_von_mises"]["definition"] = "D(E_Ti, nu_Ti) applied to the element centre strain";
+  out["element_von_mises"] = report_json(a.element_report);
+  out["element_von_mises"]["definition"] = "rule-of-mixtures element stress D_mix eps";
+  out["solver"] = {{"preconditioner", opt.jacobi ? "jacobi" : "multigrid"},
+                   {"status", core::to_string(a.solution.status)},
+                   {"iterations", a.solution.iterations},
+                   {"relative_residual", a.solution.relative_residual},
+                   {"free_dofs", a.solution.free_dofs},
+                   {"levels", a.solution.levels},
+                   {"setup_s", a.solution.setup_s},
+                   {"solve_s", a.solution.solve_s},
+                   {"memory_bytes", a.solution.memory_bytes}};
+  out["load"] = {{"axial_N", spec.load.axial_N}, {"moment_Nmm", spec.load.moment_Nmm},
+                 {"moment_axis", spec.load.moment_axis},
+                 {"coupling", "distributing (linear traction on the proximal cortical end face)"}};
+  run.write_json("stress.json", out);
+  run.write_manifest("stress", {{"design", common.input}, {"defect", opt.defect},
+                                {"element_mm", k * spec.mesh.lattice_mm}, {"threads", common.threads}});
+  run.commit();
+  if (!common.quiet) std::printf("%s\n", run.final_dir().string().c_str());
+  return 0;
+}
+
+const bool registered = register_command(
+    {"stress", "von Mises stress of the scaffold in the plated defect",
+     [](CLI::App& app) {
+       app.add_option("--defect", s_opts.defect, "defect file")->capture_default_str();
+       app.add_option("--element-mm", s_opts.element_mm, "FE element edge [mm] (default: the defect file's)");
+       app.add_option("--tolerance", s_opts.tolerance, "PCG relative tolerance")->capture_default_str();
+       app.add_flag("--jacobi", s_opts.jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
+       app.add_flag("--no-vti", s_opts.no_vti, "skip the .vti field file");
+     },
+     run_stress});
+
+}  // namespace
+}  // namespace fgs::cli

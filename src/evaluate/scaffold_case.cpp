@@ -1,0 +1,31 @@
+#include "evaluate/scaffold_case.hpp"
+
+#include "core/error.hpp"
+#include "geometry/lattice.hpp"
+
+namespace fgs::evaluate {
+
+ScaffoldCase build_case(const geometry::Design& design, const defect::DefectSpec& defect) {
+  ScaffoldCase c;
+  const auto invalid = geometry::validate(design);
+  if (!invalid.ok()) throw core::InputError("design", invalid.key, "", invalid.rule);
+  c.closure = porosity::close(design);
+  if (c.closure.status != core::SolveStatus::kConverged) {
+    c.infeasible_reason = c.closure.status == core::SolveStatus::kInfeasible
+                              ? c.closure.infeasible_key + ": " + c.closure.infeasible_rule
+                              : "porosity closure did not converge";
+    return c;
+  }
+  const geometry::SolvedDesign& solved = c.closure.solved;
+  c.model = defect::build_defect(defect, [&](const core::Grid3& g, std::span<std::uint8_t> labels) {
+    geometry::voxelize(solved, g, labels);
+  });
+  const auto counts = c.model.label_counts();
+  const double pore = double(counts[std::size_t(core::Label::kPore)]);
+  const double solid = double(counts[std::size_t(core::Label::kScaffold)]);
+  c.voxel_porosity = pore + solid > 0 ? pore / (pore + solid) : 0.0;
+  c.feasible = true;
+  return c;
+}
+
+}  // namespace fgs::evaluate
