@@ -278,11 +278,21 @@ std::vector<BoneEnd> RegenerationModel::find_bone_ends() const {
     const auto* l = labels_.data() + std::size_t(k) * layer;
     has[k] = std::any_of(l, l + layer, [](std::uint8_t v) { return v == std::uint8_t(Label::kCortical); });
   }
+  // A gap is a run of z-layers without cortical bone with bone on both sides; runs that reach the
+  // lattice edge (padding beyond a cut bone end) are not gaps.
   std::vector<BoneEnd> ends;
-  for (int k = 0; k < nz; ++k) {
-    if (!has[k]) continue;
-    if (k + 1 < nz && !has[k + 1]) ends.push_back({k, -1});
-    if (k > 0 && !has[k - 1]) ends.push_back({k, +1});
+  int k = 0;
+  while (k < nz) {
+    if (has[k]) {
+      ++k;
+      continue;
+    }
+    const int a = k;
+    while (k < nz && !has[k]) ++k;
+    if (a > 0 && k < nz) {
+      ends.push_back({a - 1, -1});
+      ends.push_back({k, +1});
+    }
   }
   return ends;
 }

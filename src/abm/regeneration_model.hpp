@@ -83,7 +83,8 @@ class RegenerationModel {
   /// Places the initial MSCs: in the marrow on every seed_layer_spacing-th layer within
   /// marrow_seed_depth_mm of each bone end, and on the periosteal ring (kCallus sites face-touching
   /// kCortical, in z-layers that hold bone) on every seed_layer_spacing-th layer from each end.
-  /// Bone ends are the cortical z-layers next to a z-layer without cortical bone.
+  /// Bone ends are the cortical z-layers bounding a gap: a run of z-layers without cortical bone that
+  /// has bone on both sides (runs reaching the lattice edge, e.g. void padding, are not gaps).
   SeedSummary seed_initial_cells();
 
   /// One day, in the published order: differentiation and apoptosis (only when day >
@@ -128,7 +129,7 @@ class RegenerationModel {
   std::array<std::size_t, kNumCellTypes> cell_counts() const;
   /// Ingrowth, immature fraction, tissue fractions in the scaffold region and cell counts.
   Metrics metrics() const;
-  /// The bone ends found from the labels.
+  /// The bone ends found from the labels (see seed_initial_cells), in increasing z.
   std::vector<BoneEnd> find_bone_ends() const;
 
  private:

@@ -338,6 +338,31 @@ TEST(RegenerationModel, SeedingFindsBoneEndsMarrowAndPeriosteum) {
   EXPECT_EQ(total_cells(m), marrow + perio);
 }
 
+TEST(RegenerationModel, BoneEndsIgnoreCutEndsAndPadding) {
+  // Void padding above the proximal segment (as the defect model pads to an FE multiple): its cut
+  // end is not a bone end. A lattice with bone only on one side has no bone end at all.
+  const Grid3 g{40, 40, 120, 0.1};
+  auto lab = testing::defect_lattice(Grid3{40, 40, 100, 0.1}, 20, 12.0, 18.0, 20.0, 10, 3);
+  lab.resize(g.size(), L(Label::kVoid));
+  RegenerationModel m(g, lab, 4);
+  const auto ends = m.find_bone_ends();
+  ASSERT_EQ(ends.size(), 2u);
+  EXPECT_EQ(ends[0].layer, 19);
+  EXPECT_EQ(ends[1].layer, 80);
+  const SeedSummary sum = m.seed_initial_cells();
+  for (std::size_t s = 0; s < g.size(); ++s) {
+    if (m.cells()[s]) {
+      const int k = int(s / (40 * 40));
+      ASSERT_TRUE(k <= 19 || (k >= 80 && k < 100)) << k;  // in the bone segments only
+    }
+  }
+  EXPECT_GT(sum.marrow_cells, 0u);
+  auto one_side = lab;
+  for (std::size_t s = 0; s < std::size_t(40 * 40 * 20); ++s) one_side[s] = L(Label::kCallus);
+  RegenerationModel single(g, one_side, 4);
+  EXPECT_TRUE(single.find_bone_ends().empty());
+}
+
 // A stimulus field mixing every band, varying over elements.
 std::vector<float> mixed_stimulus(const RegenerationModel& m) {
   const Grid3& e = m.element_grid();
