@@ -660,9 +660,25 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
       final_records[k] = final_eval.evaluate(history[front[k]].x, static_cast<int>(k));
     if (options.pareto) {
       final_front = search::archive_of(final_problem, final_records, {0, 1}, tol);
-      result.hypervolume_final = search::normalised_hypervolume(final_records, final_front, {0, 1},
-                                                                norm, study.pareto.reference);
+      // The horizons differ, so the final front is normalised by its own extremes.
+      search::Normalisation final_norm;
+      if (!final_front.empty()) {
+        const auto& lo = final_records[final_front.front()].outcome.objectives;
+        const auto& hi = final_records[final_front.back()].outcome.objectives;
+        final_norm.ideal = {lo[0], hi[1]};
+        final_norm.nadir = {hi[0], lo[1]};
+        for (int i = 0; i < 2; ++i)
+          if (!(final_norm.nadir[i] > final_norm.ideal[i])) final_norm.nadir[i] = final_norm.ideal[i] + 1;
+      }
+      result.hypervolume_final = search::normalised_hypervolume(
+          final_records, final_front, {0, 1}, final_norm, study.pareto.reference);
       summary["hypervolume_final"] = result.hypervolume_final;
+      summary["normalisation_final"] = {
+          {"ideal", {final_norm.ideal[0], final_norm.ideal[1]}},
+          {"nadir", {final_norm.nadir[0], final_norm.nadir[1]}},
+          {"note", "extremes of the re-evaluated front (its hypervolume measures spread, not "
+                   "distance to the search-fidelity front)"}};
+      summary["final_front_size"] = final_front.size();
     }
     summary["fidelity_final"] = fidelity_json(*study.final_fidelity);
     say("final fidelity: " + std::to_string(final_eval.evaluations()) + " evaluations" +
@@ -771,6 +787,7 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
   summary["message"] = result.message;
   summary["evaluations"] = result.evaluations;
   summary["cache_hits"] = result.cache_hits;
+  summary["cached_evaluations_total"] = cache.size();
   summary["front_size"] = front.size();
   summary["wall_time_s"] = result.wall_time_s;
   run.write_json("summary.json", summary);
