@@ -78,11 +78,14 @@ std::vector<double> coupling_forces(const core::Grid3& eg, const FaceNodes& face
   // f_z = w (a + b X + c Y): sum f_z = a A = -F; M_x = sum Y f_z = b Ixy + c Iyy;
   // M_y = -sum X f_z = -(b Ixx + c Ixy).
   const double a = -load.axial_N / face.area_total_mm2;
-  const double det = ixy * ixy - iyy * ixx;
-  if (std::abs(det) <= 1e-14 * (ixx * iyy + 1e-300))
-    throw std::invalid_argument("coupling_forces: the face cannot carry a bending moment (degenerate area)");
-  const double b = (mx * ixy - iyy * (-my)) / det;
-  const double c = (ixy * (-my) - ixx * mx) / det;
+  double b = 0.0, c = 0.0;
+  if (mx != 0.0 || my != 0.0) {
+    const double det = ixy * ixy - iyy * ixx;
+    if (std::abs(det) <= 1e-14 * (ixx * iyy + 1e-300))
+      throw std::invalid_argument("coupling_forces: the face cannot carry a bending moment (degenerate area)");
+    b = (mx * ixy - iyy * (-my)) / det;
+    c = (ixy * (-my) - ixx * mx) / det;
+  }
   for (std::size_t q = 0; q < face.nodes.size(); ++q)
     f[3 * face.nodes[q] + 2] += face.area_mm2[q] * (a + b * X[q] + c * Y[q]);
   return f;

@@ -33,7 +33,9 @@ struct FaceNodes {
 FaceNodes proximal_face(const DefectModel& model, int fe_factor);
 
 /// Nodal forces (3 per node of `elements`) of the distributing coupling for `load` on `face`: total
-/// force (0, 0, -axial_N) and moment moment_Nmm * unit(moment_axis) about the face centroid.
+/// force (0, 0, -axial_N) and moment moment_Nmm * unit(moment_axis) about the face centroid. Throws
+/// std::invalid_argument for an empty face, or a moment on a face with no bending stiffness (all nodes
+/// on one line).
 std::vector<double> coupling_forces(const core::Grid3& elements, const FaceNodes& face, const LoadSpec& load);
 
 /// The elastic problem: elements from `props` (grid must be model.lattice.coarsened(fe_factor); throws

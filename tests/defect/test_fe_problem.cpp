@@ -188,3 +188,69 @@ TEST(FeProblem, TheCoarsePoroelasticModelSolves) {
   EXPECT_GT(callus_strain, 0.0);
   EXPECT_GT(callus_p, 0.0);
 }
+
+TEST(FeProblem, LoadedTubeMatchesBeamTheoryAwayFromTheEnds) {
+  // A bare cortical tube (OD 21, ID 15, 42 mm long, 1 mm sites = elements), distal end fixed, the
+  // coupling forces on the proximal face. At mid-length sigma_zz = -F/A + M_x y / I_x - M_y x / I_y
+  // (Navier), with A and I of the voxel section.
+  DefectModel m;
+  m.spec = test::coarse_spec(1.0);
+  m.spec.load = LoadSpec{1372.0, 17125.0, {-0.6, 0.8, 0.0}};
+  m.lattice = Grid3{24, 24, 42, 1.0, {-12.0, -12.0, 0.0}};
+  m.labels.assign(m.lattice.size(), 0);
+  m.proximal_end_k = 42;
+  double area = 0, ixx = 0, iyy = 0;
+  for (int k = 0; k < 42; ++k)
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i) {
+        const auto c = m.lattice.center(i, j, k);
+        const double r = std::hypot(c[0], c[1]);
+        if (r < 7.5 || r >= 10.5) continue;
+        m.labels[m.lattice.index(i, j, k)] = std::uint8_t(Label::kCortical);
+        if (k == 0) area += 1.0, ixx += c[0] * c[0], iyy += c[1] * c[1];
+      }
+  const ElementProperties props = block_average(m.lattice, m.labels, label_materials(m.spec.materials), 1);
+  const fgs::fem::ElasticProblem p = make_elastic_problem(m, 1, props);
+  fgs::fem::SolverOptions opt;
+  opt.relative_tolerance = 1e-8;
+  opt.threads = 1;
+  const auto sol = fgs::fem::solve_elastic(p, opt);
+  ASSERT_EQ(sol.status, fgs::core::SolveStatus::kConverged);
+  const double mx = 17125.0 * -0.6, my = 17125.0 * 0.8;
+  const auto& cb = m.spec.materials.cortical_bone;
+  const double lambda = cb.youngs_MPa * cb.poisson / ((1 + cb.poisson) * (1 - 2 * cb.poisson));
+  const double mu = cb.youngs_MPa / (2 * (1 + cb.poisson));
+  // Least-squares fit sigma_zz = a + b x + c y over the wall elements of the middle layer.
+  double s[3][3] = {}, t[3] = {};
+  const int k = 21;
+  for (int j = 0; j < 24; ++j)
+    for (int i = 0; i < 24; ++i) {
+      if (m.labels[m.lattice.index(i, j, k)] == 0) continue;
+      const auto e = fgs::fem::element_centre_strain(p, sol.displacement_mm, i, j, k);
+      const double szz = lambda * (e[0] + e[1] + e[2]) + 2 * mu * e[2];
+      const auto c = m.lattice.center(i, j, k);
+      const double v[3] = {1.0, c[0], c[1]};
+      for (int a = 0; a < 3; ++a) {
+        t[a] += v[a] * szz;
+        for (int b = 0; b < 3; ++b) s[a][b] += v[a] * v[b];
+      }
+    }
+  // Solve the 3x3 normal equations (Cramer).
+  auto det3 = [](double m3[3][3]) {
+    return m3[0][0] * (m3[1][1] * m3[2][2] - m3[1][2] * m3[2][1]) -
+           m3[0][1] * (m3[1][0] * m3[2][2] - m3[1][2] * m3[2][0]) +
+           m3[0][2] * (m3[1][0] * m3[2][1] - m3[1][1] * m3[2][0]);
+  };
+  double coef[3];
+  const double d = det3(s);
+  for (int col = 0; col < 3; ++col) {
+    double r[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) r[a][b] = b == col ? t[a] : s[a][b];
+    coef[col] = det3(r) / d;
+  }
+  // Measured: axial term exact to 1e-5, bending terms within 0.4 % (hex8 at 3 elements per wall).
+  EXPECT_NEAR(coef[0], -1372.0 / area, 1e-3 * 1372.0 / area);
+  EXPECT_NEAR(coef[1], -my / ixx, 0.01 * std::abs(my / ixx));
+  EXPECT_NEAR(coef[2], mx / iyy, 0.01 * std::abs(mx / iyy));
+}
