@@ -7,7 +7,7 @@
 // and, per size, {"h_mm":..,"speedup_total":..,"speedup_solve":..} (Jacobi time / multigrid time).
 //
 // Usage: bench_elastic [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 30000] [--no-jacobi]
-//        [--degree 2] [--coarse 6000]
+//        [--degree 2] [--coarse 6000] [--no-plate]
 // Sample: bench_elastic --h 0.8,0.4 --threads 2
 #include <sys/resource.h>
 
@@ -38,12 +38,12 @@ std::vector<double> parse_list(const char* s) {
   return v;
 }
 
-void print(double h, const char* name, const fgs::fem::ElasticSolution& s, int threads) {
+void print(double h, bool plate, const char* name, const fgs::fem::ElasticSolution& s, int threads) {
   std::printf(
-      "{\"h_mm\":%.4g,\"preconditioner\":\"%s\",\"free_dofs\":%zu,\"levels\":%d,\"iterations\":%d,"
+      "{\"h_mm\":%.4g,\"plate\":%s,\"preconditioner\":\"%s\",\"free_dofs\":%zu,\"levels\":%d,\"iterations\":%d,"
       "\"status\":\"%s\",\"relative_residual\":%.3e,\"setup_s\":%.3f,\"solve_s\":%.3f,\"solver_bytes\":%zu,"
       "\"bytes_per_dof\":%.1f,\"peak_rss_bytes\":%ld,\"threads\":%d}\n",
-      h, name, s.free_dofs, s.levels, s.iterations, fgs::core::to_string(s.status), s.relative_residual, s.setup_s,
+      h, plate ? "true" : "false", name, s.free_dofs, s.levels, s.iterations, fgs::core::to_string(s.status), s.relative_residual, s.setup_s,
       s.solve_s, s.memory_bytes, double(s.memory_bytes) / double(s.free_dofs), peak_rss_bytes(), threads);
   std::fflush(stdout);
 }
@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   SolverOptions opt;
   opt.threads = 2;
   int jacobi_max = 30000;
-  bool jacobi = true;
+  bool jacobi = true, plate = true;
   for (int i = 1; i < argc; ++i) {
     const bool has = i + 1 < argc;
     if (!std::strcmp(argv[i], "--h") && has) hs = parse_list(argv[++i]);
@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--degree") && has) opt.smoother_degree = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--coarse") && has) opt.coarse_max_dofs = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;
+    else if (!std::strcmp(argv[i], "--no-plate")) plate = false;
     else {
       std::fprintf(stderr, "unknown or incomplete option %s\n", argv[i]);
       return 2;
@@ -75,15 +76,16 @@ int main(int argc, char** argv) {
     for (double h : hs) {
       synthetic::ModelOptions mo;
       mo.h = h;
+      mo.plate = plate;
       const ElasticProblem p = synthetic::make_plated_bone(mo);
       SolverOptions o = opt;
       const ElasticSolution mg = solve_elastic(p, o);
-      print(h, "multigrid", mg, o.threads);
+      print(h, plate, "multigrid", mg, o.threads);
       if (!jacobi) continue;
       o.preconditioner = Preconditioner::kJacobi;
       o.max_iterations = jacobi_max;
       const ElasticSolution jc = solve_elastic(p, o);
-      print(h, "jacobi", jc, o.threads);
+      print(h, plate, "jacobi", jc, o.threads);
       std::printf("{\"h_mm\":%.4g,\"speedup_total\":%.2f,\"speedup_solve\":%.2f,\"jacobi_converged\":%s}\n", h,
                   (jc.setup_s + jc.solve_s) / (mg.setup_s + mg.solve_s), jc.solve_s / mg.solve_s,
                   jc.status == fgs::core::SolveStatus::kConverged ? "true" : "false");

@@ -5,7 +5,8 @@
 /// plate on the -x side joined to both tubes by four screws. Distal face (z = 0) fixed; proximal bone
 /// face loaded by 1,372 N compression plus a 17,125 N mm bending moment (extra compression at +x).
 /// Materials from the paper's Table 1 (titanium 104 GPa, steel 200 GPa, granulation 0.2 MPa): a 1e6
-/// stiffness contrast. Element properties are sampled at element centres.
+/// stiffness contrast. Element properties are sampled at element centres, so the plate-bone gap depends on
+/// h (none at h = 1 mm, where they share nodes; one void layer at h = 0.5 mm).
 #include <cmath>
 #include <vector>
 
@@ -21,6 +22,7 @@ struct ModelOptions {
   double cell = 2.0;           ///< lattice cell [mm]
   double strut = 1.0;          ///< square strut side [mm]
   double soft_MPa = 0.2;       ///< granulation tissue modulus [MPa]
+  bool plate = true;           ///< include the plate and screws
 };
 
 /// Builds the problem; grid covers x in [-14, 12], y in [-12, 12], z in [0, 2 bone + defect].
@@ -50,10 +52,10 @@ inline ElasticProblem make_plated_bone(const ModelOptions& o = {}) {
           const int n = in_strut(x) + in_strut(y) + in_strut(z);
           if (n >= 2) e = 104000.0f; else e = float(o.soft_MPa), nu = 0.167f;
         } else if (!bone_z && r <= 11.5) e = float(o.soft_MPa), nu = 0.167f;  // callus sleeve
-        if (x >= -13.5 && x <= -11.0 && std::abs(y) <= 5.0 && z >= 3.0 && z <= zlen - 3.0)
+        if (o.plate && x >= -13.5 && x <= -11.0 && std::abs(y) <= 5.0 && z >= 3.0 && z <= zlen - 3.0)
           e = 200000.0f, nu = 0.305f;                                // plate
         for (double zs : {6.0, 10.0, zlen - 10.0, zlen - 6.0})       // screws along x
-          if (x >= -13.5 && x <= 10.0 && std::hypot(y, z - zs) <= 1.75) e = 200000.0f, nu = 0.305f;
+          if (o.plate && x >= -13.5 && x <= 10.0 && std::hypot(y, z - zs) <= 1.75) e = 200000.0f, nu = 0.305f;
         p.youngs_MPa[p.grid.index(i, j, k)] = e;
         p.poisson[p.grid.index(i, j, k)] = nu;
       }

@@ -4,9 +4,12 @@
 ///
 /// Multigrid: level 0 is the fine grid, applied matrix-free element by element (per element only
 /// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp). Each coarser level halves
-/// the element counts (rounded up: an odd grid is padded with a virtual void layer) and its operator is the
-/// Galerkin product P^T A P of trilinear prolongation, stored as one dense 24 x 24 matrix per coarse
-/// element (a fine element always lies inside one coarse element, so P^T A P keeps the hex8 stencil).
+/// the cell counts (rounded up: an odd grid is padded with a virtual void layer). Its nodes are copies of
+/// the coarse grid nodes, one per connected piece of active fine elements inside the node's trilinear hat
+/// support, so bodies separated by a thin void (a plate beside a bone) are not glued together by the
+/// coarse space. Prolongation is trilinear interpolation onto those copies; the coarse operator is the
+/// Galerkin product P^T A P, stored as one dense 24 x 24 matrix per coarse element (a coarse cell with
+/// one copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
 ///
 /// Eliminated dofs: every fixed component and every component of a node that touches no active element

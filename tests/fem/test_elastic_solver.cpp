@@ -207,6 +207,33 @@ TEST(ElasticSolver, MultigridIterationsStayLowAt1e6Contrast) {
   }
 }
 
+// Two clamped plates separated by a one-element void gap, only one loaded: the coarse levels must not
+// couple them (each coarse node gets one copy per connected piece of its support), so the unloaded
+// plate stays exactly at rest and the iteration count stays near that of a single plate.
+TEST(ElasticSolver, ThinVoidGapDoesNotCoupleBodies) {
+  ElasticProblem p = box(40, 8, 7, 0.25, 1e5f, 0.3f);
+  for (int k = 0; k < 7; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 40; ++i)
+        if (k == 3) p.youngs_MPa[p.grid.index(i, j, k)] = 0.0f;  // the gap
+  fix_face(p, 0, 0, 7);
+  for (int j = 0; j <= 8; ++j)
+    for (int k = 4; k <= 7; ++k) p.force_N[3 * node_index(p.grid, 40, j, k) + 2] = -0.01;
+  SolverOptions o = multigrid_options(200);
+  const ElasticSolution sol = solve_elastic(p, o);
+  ASSERT_EQ(sol.status, core::SolveStatus::kConverged);
+  EXPECT_GE(sol.levels, 3);
+  double lower = 0.0, upper = 0.0;
+  for (std::size_t n = 0; n < num_nodes(p.grid); ++n) {
+    const double z = node_xyz(p, n)[2];
+    const double a = std::abs(sol.displacement_mm[3 * n + 2]);
+    if (z < 0.76) lower = std::max(lower, a);
+    if (z > 0.99) upper = std::max(upper, a);
+  }
+  EXPECT_LT(lower, 1e-7 * upper);
+  EXPECT_LE(sol.iterations, 30);
+}
+
 TEST(ElasticSolver, WarmStartReducesIterations) {
   ElasticProblem p = testing::checker(16, 1e5f, 0.2f);
   SolverOptions o;
