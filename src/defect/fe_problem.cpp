@@ -3,6 +3,9 @@
 #include <cmath>
 #include <map>
 #include <stdexcept>
+#include <string>
+
+#include "core/error.hpp"
 
 namespace fgs::defect {
 
@@ -91,13 +94,36 @@ std::vector<double> coupling_forces(const core::Grid3& eg, const FaceNodes& face
   return f;
 }
 
-fem::ElasticProblem make_elastic_problem(const DefectModel& model, int f, const ElementProperties& props) {
+void CouplingOptions::validate() const {
+  if (!(cap_length_mm > 0.0) || !std::isfinite(cap_length_mm))
+    throw core::InputError("coupling", "cap_length_mm", std::to_string(cap_length_mm), "must be > 0");
+  if (!(cap_stiffness_factor >= 1.0) || !std::isfinite(cap_stiffness_factor))
+    throw core::InputError("coupling", "cap_stiffness_factor", std::to_string(cap_stiffness_factor),
+                           "must be >= 1");
+}
+
+fem::ElasticProblem make_elastic_problem(const DefectModel& model, int f, const ElementProperties& props,
+                                         const CouplingOptions& coupling) {
+  coupling.validate();
   check_grid(model, f, props);
   fem::ElasticProblem p;
   p.grid = props.grid;
   p.youngs_MPa = props.youngs_MPa;
   p.poisson = props.poisson;
   const core::Grid3& eg = p.grid;
+  if (coupling.kind == Coupling::kStiffCap) {
+    // Element layers whose centre lies within cap_length_mm below the proximal face plane, proximal
+    // segment only (never reaching into the defect).
+    const int k_plane = (model.proximal_end_k + f - 1) / f;
+    const double z_face = eg.origin[2] + k_plane * eg.h;
+    const double z_defect = eg.origin[2] + model.defect_k1 * model.lattice.h;
+    for (int k = 0; k < k_plane; ++k) {
+      const double zc = eg.origin[2] + (k + 0.5) * eg.h;
+      if (zc < z_face - coupling.cap_length_mm || zc <= z_defect) continue;
+      for (int j = 0; j < eg.ny; ++j)
+        for (int i = 0; i < eg.nx; ++i) p.youngs_MPa[eg.index(i, j, k)] *= float(coupling.cap_stiffness_factor);
+    }
+  }
   p.fixed.assign(fem::num_nodes(eg), 0);
   for (int j = 0; j <= eg.ny; ++j)
     for (int i = 0; i <= eg.nx; ++i) p.fixed[fem::node_index(eg, i, j, 0)] = 0x7;
@@ -106,9 +132,10 @@ fem::ElasticProblem make_elastic_problem(const DefectModel& model, int f, const 
 }
 
 fem::PoroelasticProblem make_poroelastic_problem(const DefectModel& model, int f, const ElementProperties& props,
-                                                 double ramp_time_s, int time_steps) {
+                                                 double ramp_time_s, int time_steps,
+                                                 const CouplingOptions& coupling) {
   fem::PoroelasticProblem p;
-  p.solid = make_elastic_problem(model, f, props);
+  p.solid = make_elastic_problem(model, f, props, coupling);
   p.permeability_mm4_per_Ns = props.permeability_mm4_per_Ns;
   p.biot_alpha = props.biot_alpha;
   p.storage_per_MPa = props.storage_per_MPa;

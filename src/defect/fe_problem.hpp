@@ -8,7 +8,9 @@
 /// (each cortical site's area h^2 shared among its element face's four corner nodes bilinearly) and c
 /// the face centroid. a, b, c are solved so the forces are statically equivalent to the axial force
 /// and the moment about the centroid exactly (a linear traction, as Navier's beam theory gives far
-/// from the end). It leaves the end face free to warp, which a rigid coupling would not.
+/// from the end). It leaves the end face free to warp, which a rigid coupling would not; the option
+/// Coupling::kStiffCap stiffens the last millimetres of the bone so that the face stays plane, which
+/// brackets the difference (the two agree away from the end, by Saint-Venant's principle).
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -38,15 +40,31 @@ FaceNodes proximal_face(const DefectModel& model, int fe_factor);
 /// on one line).
 std::vector<double> coupling_forces(const core::Grid3& elements, const FaceNodes& face, const LoadSpec& load);
 
+/// How the proximal end face takes the load.
+enum class Coupling {
+  kDistributing,  ///< the linear nodal forces above on the bone as it is (default)
+  kStiffCap,      ///< the same forces, with the last cap_length_mm of bone made cap_stiffness_factor
+                  ///< times stiffer, so the end face stays plane, as under the paper's rigid coupling
+};
+
+/// Options of the end-face coupling; validate() throws core::InputError("coupling", field, ...).
+struct CouplingOptions {
+  Coupling kind = Coupling::kDistributing;
+  double cap_length_mm = 2.0;          ///< length of the stiffened end of the bone, > 0
+  double cap_stiffness_factor = 100.0;  ///< Young's modulus multiplier in the cap, >= 1
+  void validate() const;
+};
+
 /// The elastic problem: elements from `props` (grid must be model.lattice.coarsened(fe_factor); throws
 /// std::invalid_argument otherwise), every node of the plane z = 0 fixed in x, y and z, the coupling
 /// forces of model.spec.load on the proximal face.
-fem::ElasticProblem make_elastic_problem(const DefectModel& model, int fe_factor, const ElementProperties& props);
+fem::ElasticProblem make_elastic_problem(const DefectModel& model, int fe_factor, const ElementProperties& props,
+                                         const CouplingOptions& coupling = {});
 
 /// The poroelastic problem: the elastic problem plus the fluid properties of `props`, and p = 0 on the
 /// free tissue surface: nodes shared by a permeable element (k > 0) and a void element.
 fem::PoroelasticProblem make_poroelastic_problem(const DefectModel& model, int fe_factor,
                                                  const ElementProperties& props, double ramp_time_s = 1.0,
-                                                 int time_steps = 4);
+                                                 int time_steps = 4, const CouplingOptions& coupling = {});
 
 }  // namespace fgs::defect

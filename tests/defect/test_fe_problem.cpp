@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "defect/fe_problem.hpp"
@@ -253,4 +254,88 @@ TEST(FeProblem, LoadedTubeMatchesBeamTheoryAwayFromTheEnds) {
   EXPECT_NEAR(coef[0], -1372.0 / area, 1e-3 * 1372.0 / area);
   EXPECT_NEAR(coef[1], -my / ixx, 0.01 * std::abs(my / ixx));
   EXPECT_NEAR(coef[2], mx / iyy, 0.01 * std::abs(mx / iyy));
+}
+
+TEST(FeProblem, StiffCapAndDistributingCouplingAgreeAwayFromTheEnd) {
+  // The tube of the beam test, 30 mm long. A linear traction on a prismatic tube already keeps plane
+  // sections (Navier is exact there), so both couplings leave the end face plane to within a fraction
+  // of its displacement, and mid-length stresses agree (Saint-Venant).
+  DefectModel m;
+  m.spec = test::coarse_spec(1.0);
+  m.lattice = Grid3{24, 24, 30, 1.0, {-12.0, -12.0, 0.0}};
+  m.labels.assign(m.lattice.size(), 0);
+  m.proximal_end_k = 30;
+  m.defect_k0 = m.defect_k1 = 10;
+  for (int k = 0; k < 30; ++k)
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i) {
+        const auto c = m.lattice.center(i, j, k);
+        const double r = std::hypot(c[0], c[1]);
+        if (r >= 7.5 && r < 10.5) m.labels[m.lattice.index(i, j, k)] = std::uint8_t(Label::kCortical);
+      }
+  const ElementProperties props = block_average(m.lattice, m.labels, label_materials(m.spec.materials), 1);
+  struct Out {
+    double warp, mean_uz;
+    std::vector<double> vm_mid;
+  };
+  const FaceNodes face = proximal_face(m, 1);
+  auto run = [&](const CouplingOptions& c) {
+    const fgs::fem::ElasticProblem p = make_elastic_problem(m, 1, props, c);
+    fgs::fem::SolverOptions opt;
+    opt.relative_tolerance = 1e-9;
+    opt.threads = 1;
+    const auto sol = fgs::fem::solve_elastic(p, opt);
+    EXPECT_EQ(sol.status, fgs::core::SolveStatus::kConverged);
+    // Fit u_z = a + b x + c y (area-weighted): weighted RMS residual, and the mean |u_z|.
+    const Grid3& eg = p.grid;
+    const std::size_t row = std::size_t(eg.nx + 1), layer = row * std::size_t(eg.ny + 1);
+    double s[3][3] = {}, t[3] = {}, mean = 0;
+    std::vector<std::array<double, 4>> pts;
+    for (std::size_t q = 0; q < face.nodes.size(); ++q) {
+      const std::size_t in = face.nodes[q] % layer;
+      const double x = eg.origin[0] + double(in % row) * eg.h, y = eg.origin[1] + double(in / row) * eg.h;
+      const double w = face.area_mm2[q], uz = sol.displacement_mm[3 * face.nodes[q] + 2];
+      pts.push_back({x, y, uz, w});
+      mean += w * std::abs(uz) / face.area_total_mm2;
+      const double v[3] = {1, x, y};
+      for (int a = 0; a < 3; ++a) {
+        t[a] += w * v[a] * uz;
+        for (int b = 0; b < 3; ++b) s[a][b] += w * v[a] * v[b];
+      }
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int r = a + 1; r < 3; ++r) {
+        const double f = s[r][a] / s[a][a];
+        for (int b = 0; b < 3; ++b) s[r][b] -= f * s[a][b];
+        t[r] -= f * t[a];
+      }
+    double c3[3];
+    for (int a = 2; a >= 0; --a) {
+      double acc = t[a];
+      for (int b = a + 1; b < 3; ++b) acc -= s[a][b] * c3[b];
+      c3[a] = acc / s[a][a];
+    }
+    double num = 0;
+    for (const auto& q : pts) {
+      const double r = q[2] - (c3[0] + c3[1] * q[0] + c3[2] * q[1]);
+      num += q[3] * r * r;
+    }
+    Out o{std::sqrt(num / face.area_total_mm2), mean, {}};
+    const auto fields = fgs::fem::element_fields(p, sol.displacement_mm);
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i)
+        if (m.labels[m.lattice.index(i, j, 15)]) o.vm_mid.push_back(fields.von_mises_MPa[eg.index(i, j, 15)]);
+    return o;
+  };
+  const Out dist = run(CouplingOptions{});
+  const Out cap = run(CouplingOptions{Coupling::kStiffCap, 2.0, 100.0});
+  EXPECT_LT(dist.warp, 0.01 * dist.mean_uz);
+  EXPECT_LT(cap.warp, 0.02 * cap.mean_uz);
+  // Mid-length von Mises (15 mm from either end of a short tube whose fixed end also restrains the
+  // Poisson contraction): measured within 1.8 % of the layer's peak.
+  ASSERT_EQ(dist.vm_mid.size(), cap.vm_mid.size());
+  const double peak = *std::max_element(dist.vm_mid.begin(), dist.vm_mid.end());
+  for (std::size_t q = 0; q < dist.vm_mid.size(); ++q)
+    EXPECT_NEAR(cap.vm_mid[q], dist.vm_mid[q], 0.03 * peak);
+  EXPECT_THROW(run(CouplingOptions{Coupling::kStiffCap, 0.0, 100.0}), fgs::core::InputError);
 }
