@@ -1,5 +1,8 @@
 #include "fem/poroelastic.hpp"
 
+#include "fem/elastic_solver.hpp"
+#include "fem/hex8.hpp"
+
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -14,7 +17,8 @@ namespace {
 
 using Index = std::ptrdiff_t;
 
-/// Reference hex8 data for the unit cube; scaled by h (stiffness) and h^2 (divergence integral).
+/// Reference hex8 data for the unit cube (from hex8.hpp), row-major copies for the element loops;
+/// scaled by h (stiffness) and h^2 (divergence integral).
 struct UnitHex {
   std::array<double, 24 * 24> k_lambda{};  ///< integral of B^T m m^T B
   std::array<double, 24 * 24> k_mu{};      ///< integral of B^T diag(2,2,2,1,1,1) B (engineering shears)
@@ -23,50 +27,16 @@ struct UnitHex {
 
 UnitHex make_unit_hex() {
   UnitHex u;
-  const double gp[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
-  for (int qz = 0; qz < 2; ++qz)
-    for (int qy = 0; qy < 2; ++qy)
-      for (int qx = 0; qx < 2; ++qx) {
-        const double x[3] = {gp[qx], gp[qy], gp[qz]};
-        double dn[8][3];
-        for (int a = 0; a < 8; ++a) {
-          const int b[3] = {a & 1, (a >> 1) & 1, (a >> 2) & 1};
-          double f[3], df[3];
-          for (int d = 0; d < 3; ++d) {
-            f[d] = b[d] ? x[d] : 1.0 - x[d];
-            df[d] = b[d] ? 1.0 : -1.0;
-          }
-          dn[a][0] = df[0] * f[1] * f[2];
-          dn[a][1] = f[0] * df[1] * f[2];
-          dn[a][2] = f[0] * f[1] * df[2];
-        }
-        // B rows: xx, yy, zz, xy, yz, zx (engineering shear).
-        double bm[6][24] = {};
-        for (int a = 0; a < 8; ++a) {
-          bm[0][3 * a + 0] = dn[a][0];
-          bm[1][3 * a + 1] = dn[a][1];
-          bm[2][3 * a + 2] = dn[a][2];
-          bm[3][3 * a + 0] = dn[a][1];
-          bm[3][3 * a + 1] = dn[a][0];
-          bm[4][3 * a + 1] = dn[a][2];
-          bm[4][3 * a + 2] = dn[a][1];
-          bm[5][3 * a + 2] = dn[a][0];
-          bm[5][3 * a + 0] = dn[a][2];
-        }
-        const double w = 1.0 / 8.0;
-        const double dmu[6] = {2, 2, 2, 1, 1, 1};
-        for (int r = 0; r < 24; ++r) {
-          const double mr = bm[0][r] + bm[1][r] + bm[2][r];
-          u.div[r] += w * mr;
-          for (int s = 0; s < 24; ++s) {
-            const double ms = bm[0][s] + bm[1][s] + bm[2][s];
-            u.k_lambda[r * 24 + s] += w * mr * ms;
-            double acc = 0.0;
-            for (int v = 0; v < 6; ++v) acc += dmu[v] * bm[v][r] * bm[v][s];
-            u.k_mu[r * 24 + s] += w * acc;
-          }
-        }
-      }
+  const auto& kl = hex8::unit_lambda_stiffness();
+  const auto& km = hex8::unit_mu_stiffness();
+  const auto dv = hex8::divergence_vector(1.0);
+  for (int r = 0; r < 24; ++r) {
+    u.div[std::size_t(r)] = dv[r];
+    for (int c = 0; c < 24; ++c) {
+      u.k_lambda[std::size_t(r) * 24 + std::size_t(c)] = kl(r, c);
+      u.k_mu[std::size_t(r) * 24 + std::size_t(c)] = km(r, c);
+    }
+  }
   return u;
 }
 
@@ -144,6 +114,7 @@ struct PoroelasticStepper::Impl {
   std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>> ldlt;
   // MINRES preconditioner cache.
   std::vector<double> inv_kdiag;
+  std::unique_ptr<ElasticSolver> mg;
   std::unique_ptr<Eigen::IncompleteCholesky<double, Eigen::Lower>> pic;
   double pic_dt = -1.0;
 
@@ -445,7 +416,10 @@ void PoroelasticStepper::Impl::factor_direct(double dt) {
 
 void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   const auto& uh = unit_hex();
-  if (inv_kdiag.size() != nu) {
+  if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !mg) {
+    mg = std::make_unique<ElasticSolver>(prob.solid);
+  }
+  if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && inv_kdiag.size() != nu) {
     std::vector<double> dfull(3 * nn, 0.0);
     for (const auto& elems : colour) {
 #pragma omp parallel for schedule(static)
@@ -482,8 +456,15 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
 
 void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
   z.assign(nu + np, 0.0);
+  if (mg) {
+    std::vector<double> rfull, zfull;
+    expand(r, rfull);  // r's pressure tail is ignored (expand reads the first nu entries only)
+    mg->apply_preconditioner(rfull, zfull);
+    restrict_add(zfull, z);
+  } else {
 #pragma omp parallel for schedule(static)
-  for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
+    for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
+  }
   if (np == 0) return;
   Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
   Eigen::VectorXd zp = pic->solve(rp);

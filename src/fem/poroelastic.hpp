@@ -54,6 +54,12 @@ enum class PoroLinearSolver {
   kMinres,   ///< block-preconditioned MINRES (matrix-free displacement operator)
 };
 
+/// Approximate inverse of the displacement block inside the MINRES preconditioner.
+enum class PoroMechanicsPreconditioner {
+  kMultigrid,  ///< one V-cycle of the elastic solver's geometric multigrid (elastic_solver.hpp)
+  kJacobi,     ///< diagonal scaling (for comparison; poor at high stiffness contrast)
+};
+
 /// Options of the poroelastic solve; validate() throws core::InputError naming the bad field.
 struct PoroelasticOptions {
   double relative_tolerance = 1e-8;      ///< MINRES: preconditioned residual / preconditioned rhs
@@ -62,6 +68,7 @@ struct PoroelasticOptions {
   PoroShearStrain strain = PoroShearStrain::kTensor;
   PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
   std::size_t direct_max_dofs = 60000;   ///< kAuto switches to MINRES above this many unknowns
+  PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
   /// Jump stabilisation of the pressure increment: face coefficient beta h^2 / (lambda + 2 mu) [mm^4/N]
   /// (harmonic mean over the two elements); 0 switches it off. Consistent: it vanishes as h -> 0.
   double pressure_stabilisation = 0.0;

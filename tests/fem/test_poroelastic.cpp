@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "fem/poroelastic.hpp"
@@ -94,7 +95,7 @@ TEST(PoroelasticTerzaghi, PressureProfileAndConsolidationMatchSeries) {
                               {0.01689, 0.04132, 0.07635, 0.09976, 0.10798}};
   const double degree[6] = {0.11284, 0.25231, 0.35682, 0.50409, 0.76395, 0.93126};
   const double zetas[5] = {0.10, 0.25, 0.50, 0.75, 1.00};
-  double T = dt0 / tscale;
+  double T = dt0 / tscale, worst_p = 0.0, worst_u = 0.0;
   for (int q = 0; q < 6; ++q) {
     // Backward Euler with steps of at most 1 % of the target time.
     const double dT = targets[q] * 0.01;
@@ -107,11 +108,14 @@ TEST(PoroelasticTerzaghi, PressureProfileAndConsolidationMatchSeries) {
       EXPECT_NEAR(Terzaghi::series_p(zetas[z], T), table[q][z], 2e-5) << "series check";
       const double got = tz.profile(st.pressure(), zetas[z]);
       EXPECT_NEAR(got, table[q][z], 0.03 * std::max(table[q][z], 0.1)) << "T=" << T << " zeta=" << zetas[z];
+      worst_p = std::max(worst_p, std::abs(got - table[q][z]));
     }
     const double s = -st.displacement()[3 * node_index(tz.prob.solid.grid, 0, 0, Terzaghi::kN) + 2];
     const double U = (s - s0) / (s_inf - s0);
     EXPECT_NEAR(U, degree[q], 0.03 * degree[q]) << "T=" << T;
+    worst_u = std::max(worst_u, std::abs(U - degree[q]) / degree[q]);
   }
+  std::printf("[ measured ] Terzaghi: max |p/p0 - series| %.4f, max relative error of U %.4f\n", worst_p, worst_u);
 }
 
 TEST(PoroelasticTerzaghi, DrainedFaceHoldsZeroPressure) {
@@ -208,6 +212,8 @@ TEST(PoroelasticMandel, CryerOvershootAndCentrePressure) {
     const double ref = series(0.5 * h, T);
     if (ref > 0.3) worst = std::max(worst, std::abs(pc - ref) / ref);
   }
+  std::printf("[ measured ] Mandel: centre peak %.4f at cT/a^2 %.3f, worst relative error %.4f\n", peak, peak_T,
+              worst);
   EXPECT_GT(peak, 1.03) << "Mandel-Cryer overshoot";
   EXPECT_NEAR(peak, 1.0547, 0.05 * 1.0547);
   EXPECT_NEAR(peak_T, 0.058, 0.02);
@@ -347,6 +353,8 @@ TEST(PoroelasticSolver, MinresMatchesDirectInTheSoftCallusRegime) {
     pmax = std::max(pmax, std::abs(a.pressure_MPa[i]));
     dp = std::max(dp, std::abs(a.pressure_MPa[i] - b.pressure_MPa[i]));
   }
+  std::printf("[ measured ] MINRES (multigrid block) %d iterations over 4 steps, %zu elements\n", b.iterations,
+              prob.porosity.size());
   EXPECT_LT(du, 1e-5 * umax);
   EXPECT_LT(dp, 1e-5 * pmax);
 }
@@ -363,6 +371,7 @@ TEST(PoroelasticSolver, WarmStartReducesIterations) {
   const auto warm = fem::solve_poroelastic(prob, it, &first);
   ASSERT_EQ(cold.status, core::SolveStatus::kConverged);
   ASSERT_EQ(warm.status, core::SolveStatus::kConverged);
+  std::printf("[ measured ] iterations cold %d, warm %d\n", cold.iterations, warm.iterations);
   EXPECT_LT(warm.iterations, cold.iterations);
 }
 

@@ -1,0 +1,206 @@
+// Measurements of the poroelastic solver on a synthetic plated-defect model (not run by default:
+// --gtest_also_run_disabled_tests --gtest_filter='PoroBench.*'). Size via FGS_PORO_BENCH_H (element edge,
+// mm, default 0.5). Prints dofs, iterations and times; asserts only that the solves converge.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "fem/poroelastic.hpp"
+
+namespace {
+
+using namespace fgs;
+
+struct Tissue {
+  double E, nu, k, Kg, n;
+};
+// Table 1 of the paper (permeability 1e-14 m^4/Ns = 1e-2 mm^4/Ns); marrow taken as granulation-like.
+constexpr Tissue kGranulation{0.2, 0.167, 0.01, 2300.0, 0.8};
+constexpr Tissue kMatureBone{17000.0, 0.3, 0.37, 13940.0, 0.8};
+constexpr Tissue kCortical{17000.0, 0.3, 1e-5, 13920.0, 0.05};
+constexpr double kFluidK = 2300.0;
+
+void set_tissue(fem::PoroelasticProblem& p, std::size_t e, const Tissue& t) {
+  p.solid.youngs_MPa[e] = float(t.E);
+  p.solid.poisson[e] = float(t.nu);
+  const double kd = t.E / (3 * (1 - 2 * t.nu));
+  const double alpha = std::max(0.0, 1.0 - kd / t.Kg);  // Table 1 gives K_drained > K_grain for bone
+  p.biot_alpha[e] = float(alpha);
+  p.storage_per_MPa[e] = float(std::max(1e-6, t.n / kFluidK + (alpha - t.n) / t.Kg));
+  p.permeability_mm4_per_Ns[e] = float(t.k);
+  p.porosity[e] = float(t.n);
+}
+
+void set_solid(fem::PoroelasticProblem& p, std::size_t e, double E, double nu) {
+  p.solid.youngs_MPa[e] = float(E);
+  p.solid.poisson[e] = float(nu);
+  p.biot_alpha[e] = p.storage_per_MPa[e] = p.permeability_mm4_per_Ns[e] = p.porosity[e] = 0.0f;
+}
+
+/// Synthetic plated ovine defect: cortical tubes OD 21 / ID 15 mm, 15 mm segments each side of a 30 mm
+/// defect holding a cubic strut lattice (cell 2.4 mm, 55 % solid Ti) with granulation tissue in its pores,
+/// a 2 mm callus sleeve, marrow, a 316L plate on -x; distal end fixed, 1372 N axial on the proximal cortex;
+/// free callus surface drained. `tissue` fills pores and callus.
+fem::PoroelasticProblem defect_model(double h, const Tissue& tissue) {
+  const double R = 12.5, L = 60.0;
+  const int nxy = int(std::round(2 * R / h)), nz = int(std::round(L / h));
+  fem::PoroelasticProblem p;
+  p.solid.grid = core::Grid3{nxy, nxy, nz, h, {-R, -R, 0.0}};
+  const auto& g = p.solid.grid;
+  const std::size_t ne = g.size(), nn = fem::num_nodes(g);
+  p.solid.youngs_MPa.assign(ne, 0.0f);
+  p.solid.poisson.assign(ne, 0.3f);
+  p.solid.fixed.assign(nn, 0);
+  p.solid.force_N.assign(3 * nn, 0.0);
+  p.permeability_mm4_per_Ns.assign(ne, 0.0f);
+  p.biot_alpha.assign(ne, 0.0f);
+  p.storage_per_MPa.assign(ne, 0.0f);
+  p.porosity.assign(ne, 0.0f);
+  p.drained.assign(nn, 0);
+  std::vector<char> soft(ne, 0);
+  const double a = 2.4, t = 0.5334 * a;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < nxy; ++j)
+      for (int i = 0; i < nxy; ++i) {
+        const auto c = g.center(i, j, k);
+        const double r = std::hypot(c[0], c[1]);
+        const std::size_t e = g.index(i, j, k);
+        const bool defect = c[2] > 15.0 && c[2] < 45.0;
+        if (c[0] < -10.0 && std::abs(c[1]) < 4.0 && c[2] > 3.0 && c[2] < 57.0) {
+          set_solid(p, e, 200000.0, 0.305);  // plate
+        } else if (!defect && r >= 7.5 && r <= 10.5) {
+          set_tissue(p, e, kCortical);
+        } else if (!defect && r < 7.5) {
+          set_tissue(p, e, kGranulation);  // marrow
+        } else if (defect && r <= 10.5) {
+          auto in_strut = [&](double x) {
+            const double m = std::fmod(std::fmod(x, a) + a, a);
+            return std::abs(m - 0.5 * a) < 0.5 * t;
+          };
+          const int hits = int(in_strut(c[0])) + int(in_strut(c[1])) + int(in_strut(c[2]));
+          if (hits >= 2) {
+            set_solid(p, e, 104000.0, 0.3);  // Ti-6Al-4V strut
+          } else {
+            set_tissue(p, e, tissue);
+            soft[e] = 1;
+          }
+        } else if (r <= 12.5 && c[2] > 13.0 && c[2] < 47.0) {
+          set_tissue(p, e, tissue);  // callus sleeve
+          soft[e] = 1;
+        }
+      }
+  // Drained: nodes of soft elements that also touch a void element or the grid boundary.
+  std::vector<char> touches_soft(nn, 0), touches_void(nn, 0);
+  for (int k = -1; k <= nz; ++k)
+    for (int j = -1; j <= nxy; ++j)
+      for (int i = -1; i <= nxy; ++i) {
+        const bool inside = i >= 0 && j >= 0 && k >= 0 && i < nxy && j < nxy && k < nz;
+        const std::size_t e = inside ? g.index(i, j, k) : 0;
+        const bool is_void = !inside || p.solid.youngs_MPa[e] == 0.0f;
+        const bool is_soft = inside && soft[e];
+        for (int a2 = 0; a2 < 8; ++a2) {
+          const int ii = i + (a2 & 1), jj = j + ((a2 >> 1) & 1), kk = k + ((a2 >> 2) & 1);
+          if (ii < 0 || jj < 0 || kk < 0 || ii > nxy || jj > nxy || kk > nz) continue;
+          const auto n = fem::node_index(g, ii, jj, kk);
+          touches_soft[n] |= is_soft;
+          touches_void[n] |= is_void;
+        }
+      }
+  for (std::size_t n = 0; n < nn; ++n) p.drained[n] = touches_soft[n] && touches_void[n];
+  // Distal end fixed; axial load shared by the proximal cortical nodes.
+  std::vector<std::size_t> top;
+  for (int j = 0; j <= nxy; ++j)
+    for (int i = 0; i <= nxy; ++i) {
+      p.solid.fixed[fem::node_index(g, i, j, 0)] = 0b111;
+      const double x = -R + i * h, y = -R + j * h, r = std::hypot(x, y);
+      if (r >= 7.6 && r <= 10.4) top.push_back(fem::node_index(g, i, j, nz));
+    }
+  for (auto n : top) p.solid.force_N[3 * n + 2] = -1372.0 / double(top.size());
+  p.ramp_time_s = 1.0;
+  p.time_steps = 4;
+  return p;
+}
+
+double env_h() {
+  const char* s = std::getenv("FGS_PORO_BENCH_H");
+  return s ? std::atof(s) : 0.5;
+}
+
+TEST(PoroBench, DISABLED_DefectModelIterationsAndTime) {
+  const double h = env_h();
+  for (const Tissue& tissue : {kGranulation, kMatureBone}) {
+    auto prob = defect_model(h, tissue);
+    fem::PoroelasticOptions opt;
+    opt.linear_solver = fem::PoroLinearSolver::kMinres;
+    opt.relative_tolerance = 1e-6;
+    const auto cold = fem::solve_poroelastic(prob, opt);
+    for (auto& E : prob.solid.youngs_MPa)
+      if (E > 0.0f && E < 20000.0f) E *= 1.05f;
+    const auto warm = fem::solve_poroelastic(prob, opt, &cold);
+    std::size_t ndofs = 0, np = 0;
+    for (auto a : prob.biot_alpha) np += a > 0;
+    fem::PoroelasticStepper st(prob, opt);
+    ndofs = st.num_unknowns();
+    float vmax = 0, gmax = 0, pmax = 0;
+    for (std::size_t e = 0; e < prob.porosity.size(); ++e) {
+      vmax = std::max(vmax, cold.fluid_velocity_mm_per_s[e]);
+      gmax = std::max(gmax, cold.octahedral_shear_strain[e]);
+      pmax = std::max(pmax, cold.pore_pressure_MPa[e]);
+    }
+    std::printf("h=%.3f tissue E=%.1f unknowns=%zu (pressure %zu): cold %d it %.2f s (res %.1e) | warm %d it %.2f s"
+                " | max v %.3e mm/s, max gamma_oct %.3e, max p %.3e MPa\n",
+                h, tissue.E, ndofs, np, cold.iterations, cold.wall_s, cold.relative_residual, warm.iterations,
+                warm.wall_s, vmax, gmax, pmax);
+    EXPECT_EQ(cold.status, core::SolveStatus::kConverged);
+    EXPECT_EQ(warm.status, core::SolveStatus::kConverged);
+  }
+}
+
+}  // namespace
+
+namespace {
+TEST(PoroBench, DISABLED_StepIterations) {
+  const double h = env_h();
+  const char* it_env = std::getenv("FGS_PORO_BENCH_IT");
+  for (const Tissue& tissue : {kGranulation, kMatureBone}) {
+    auto prob = defect_model(h, tissue);
+    fem::PoroelasticOptions opt;
+    opt.linear_solver = fem::PoroLinearSolver::kMinres;
+    opt.relative_tolerance = 1e-6;
+    opt.max_iterations = it_env ? std::atoi(it_env) : 300;
+    if (std::getenv("FGS_PORO_BENCH_JACOBI")) opt.mechanics = fem::PoroMechanicsPreconditioner::kJacobi;
+    fem::PoroelasticStepper st(prob, opt);
+    for (int s = 1; s <= 4; ++s) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto status = st.step(0.25 * s, 0.25);
+      const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf("h=%.2f E=%.1f unknowns=%zu step %d: %s, %d it, res %.2e, %.2f s\n", h, tissue.E,
+                  st.num_unknowns(), s, core::to_string(status), st.last_iterations(), st.last_relative_residual(), w);
+      std::fflush(stdout);
+    }
+  }
+}
+}  // namespace
+
+#include "fem/elastic_solver.hpp"
+namespace {
+TEST(PoroBench, DISABLED_Diagnose) {
+  const double h = env_h();
+  auto prob = defect_model(h, kGranulation);
+  const auto el = fem::solve_elastic(prob.solid);
+  std::printf("elastic MG-PCG: %d it, res %.2e, levels %d\n", el.iterations, el.relative_residual, el.levels);
+  auto drained = prob;
+  std::fill(drained.biot_alpha.begin(), drained.biot_alpha.end(), 0.0f);
+  fem::PoroelasticOptions opt;
+  opt.linear_solver = fem::PoroLinearSolver::kMinres;
+  opt.relative_tolerance = 1e-6;
+  opt.max_iterations = 300;
+  fem::PoroelasticStepper st(drained, opt);
+  st.step(1.0, 1.0);
+  std::printf("uncoupled MINRES: %d it, res %.2e\n", st.last_iterations(), st.last_relative_residual());
+}
+}  // namespace
