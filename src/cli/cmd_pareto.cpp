@@ -1,0 +1,41 @@
+// fgscaffold pareto <study.toml>: the Pareto front of the study's two objectives (e.g. ingrowth
+// against peak von Mises stress at 45 % porosity) by an epsilon-constraint (or Tchebycheff) sweep.
+//
+//   fgscaffold pareto designs/studies/femur_axial_radial.toml      the default study
+//   fgscaffold pareto designs/studies/femur_axial.toml --threads 2 --out results/axial-front
+//
+// Steps: 1 read the study and its defect, 2 anchors (each objective alone) fix the normalisation,
+// 3 the sweep's sub-problems run in independent chains on the cores (same front whatever the thread
+// count), every evaluation cached in <out>.cache and kept in the non-dominated archive, 4 the front
+// re-evaluated at the final fidelity, 5 pareto.csv, history.csv, front.svg / front.png with the
+// study's reference designs, designs/front_NN.toml, summary.json (hypervolume, reference point).
+#include "cli/command.hpp"
+
+namespace fgs::cli {
+
+/// Defined in cmd_search.cpp.
+int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache,
+                      bool no_final);
+
+namespace {
+struct ParetoCommandOptions {
+  std::string cache;
+  bool no_final = false;
+};
+ParetoCommandOptions pareto_opts;
+
+const bool registered = register_command({
+    "pareto",
+    "Pareto front of a study's two objectives (epsilon-constraint sweep, archive, hypervolume)",
+    [](CLI::App& app) {
+      app.add_option("--cache", pareto_opts.cache, "evaluation cache file (default <out>.cache)");
+      app.add_flag("--no-final", pareto_opts.no_final,
+                   "skip the re-evaluation of the front at the final fidelity");
+    },
+    [](const CommonOptions& common) {
+      return run_study_command(common, true, pareto_opts.cache, pareto_opts.no_final);
+    },
+});
+}  // namespace
+
+}  // namespace fgs::cli
