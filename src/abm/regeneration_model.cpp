@@ -110,22 +110,37 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
     }
   }
 
-  // Cell-space sites grouped by element (sequential, so the order is fixed).
+  // Cell-space sites grouped by element, elements in index order and sites x fastest inside each:
+  // counted, offset and filled in parallel (the order does not depend on the threads).
   const std::size_t ne = elements_.size();
   element_sites_.resize(ne);
-  for (int ek = 0; ek < elements_.nz; ++ek)
-    for (int ej = 0; ej < elements_.ny; ++ej)
-      for (int ei = 0; ei < elements_.nx; ++ei) {
-        const std::size_t e = elements_.index(ei, ej, ek);
-        element_sites_[e].begin = std::uint32_t(sites_.size());
-        for (int k = ek * k_; k < (ek + 1) * k_; ++k)
-          for (int j = ej * k_; j < (ej + 1) * k_; ++j)
-            for (int i = ei * k_; i < (ei + 1) * k_; ++i) {
-              const std::size_t s = lattice_.index(i, j, k);
-              if (cell_space(labels_[s])) sites_.push_back(std::uint32_t(s));
-            }
-        element_sites_[e].end = std::uint32_t(sites_.size());
-      }
+  std::vector<std::uint32_t> per_element(ne, 0);
+  auto for_sites_of = [&](std::size_t e, auto&& f) {
+    const int ei = int(e % std::size_t(elements_.nx));
+    const int ej = int((e / std::size_t(elements_.nx)) % std::size_t(elements_.ny));
+    const int ek = int(e / (std::size_t(elements_.nx) * std::size_t(elements_.ny)));
+    for (int k = ek * k_; k < (ek + 1) * k_; ++k)
+      for (int j = ej * k_; j < (ej + 1) * k_; ++j)
+        for (int i = ei * k_; i < (ei + 1) * k_; ++i) {
+          const std::size_t s = lattice_.index(i, j, k);
+          if (cell_space(labels_[s])) f(s);
+        }
+  };
+#pragma omp parallel for schedule(static)
+  for (std::int64_t e = 0; e < std::int64_t(ne); ++e)
+    for_sites_of(std::size_t(e), [&](std::size_t) { ++per_element[std::size_t(e)]; });
+  std::uint32_t total = 0;
+  for (std::size_t e = 0; e < ne; ++e) {
+    element_sites_[e].begin = total;
+    total += per_element[e];
+    element_sites_[e].end = total;
+  }
+  sites_.resize(total);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t e = 0; e < std::int64_t(ne); ++e) {
+    std::uint32_t at = element_sites_[std::size_t(e)].begin;
+    for_sites_of(std::size_t(e), [&](std::size_t s) { sites_[at++] = std::uint32_t(s); });
+  }
   sites_.shrink_to_fit();
   phenotype_.assign(ne, kNoStimulus);
   elem_cells_.assign(ne, 0);
