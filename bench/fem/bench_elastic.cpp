@@ -7,7 +7,7 @@
 // and, per size, {"h_mm":..,"speedup_total":..,"speedup_solve":..} (Jacobi time / multigrid time).
 //
 // Usage: bench_elastic [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 30000] [--no-jacobi]
-//        [--degree 2] [--coarse 6000] [--no-plate]
+//        [--degree 2] [--coarse 3000] [--no-plate]
 // Sample: bench_elastic --h 0.8,0.4 --threads 2
 #include <sys/resource.h>
 

@@ -36,7 +36,7 @@ struct SolverOptions {
   double relative_tolerance = 1e-8;  ///< stop when |f - K u| <= tol |f| (Euclidean, free dofs), in (0, 1)
   int max_iterations = 5000;         ///< >= 1
   int threads = 0;                   ///< OpenMP threads, 0 = the OpenMP default
-  int coarse_max_dofs = 6000;        ///< coarsen until a level has at most this many free dofs, >= 1
+  int coarse_max_dofs = 3000;        ///< coarsen until a level has at most this many free dofs, >= 1
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
   void validate() const;
