@@ -1,7 +1,8 @@
 // The regeneration model on the project's own plated-defect lattice: bone ends and seeding found from
 // the labels, then days per second and peak memory.
 //
-//   bench_abm_defect <design.toml> <defect.toml> [days=30] [fe_factor=5]   (threads: OMP_NUM_THREADS)
+//   bench_abm_defect <design.toml> <defect.toml> [days=30] [fe_factor=5] [marrow_depth_mm=0]
+//   (threads: OMP_NUM_THREADS; marrow_depth_mm > 0 sets AbmOptions::marrow_depth_mm)
 //
 // No FE is solved: the stimulus is a fixed field (S = 0.3, mature bone, in every element from day 6),
 // so this measures the cells only. Prints the label counts, the bone ends, the seeded cells, per-day
@@ -27,11 +28,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: bench_abm_defect <design.toml> <defect.toml> [days] [fe_factor]\n");
+    std::fprintf(stderr, "usage: bench_abm_defect <design.toml> <defect.toml> [days] [fe_factor] [marrow_depth_mm]\n");
     return 2;
   }
   const int days = argc > 3 ? std::atoi(argv[3]) : 30;
   const int k = argc > 4 ? std::atoi(argv[4]) : 5;
+  const double marrow_depth = argc > 5 ? std::atof(argv[5]) : 0.0;
   using namespace fgs;
   auto t0 = std::chrono::steady_clock::now();
   const auto design = io::load_design(argv[1]);
@@ -50,7 +52,9 @@ int main(int argc, char** argv) {
               counts[4], counts[5], counts[6], counts[7]);
 
   t0 = std::chrono::steady_clock::now();
-  abm::RegenerationModel model(g, c.model.labels, k);
+  abm::AbmOptions options;
+  options.marrow_depth_mm = marrow_depth;
+  abm::RegenerationModel model(g, c.model.labels, k, options);
   const abm::SeedSummary seeded = model.seed_initial_cells();
   std::printf("model + seeding %.2f s, threads %d; bone ends:", seconds_since(t0), omp_get_max_threads());
   for (const auto& e : seeded.ends) std::printf(" layer %d (dir %+d)", e.layer, e.direction);

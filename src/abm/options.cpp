@@ -42,6 +42,8 @@ void AbmOptions::validate() const {
           "marrow_seed_depth_mm", marrow_seed_depth_mm, ">= 0 mm");
   require(std::isfinite(periosteum_seed_length_mm), "periosteum_seed_length_mm",
           periosteum_seed_length_mm, "finite (<= 0: whole bone segment)");
+  require(std::isfinite(marrow_depth_mm), "marrow_depth_mm", marrow_depth_mm,
+          "finite (<= 0: all marrow)");
   require(seed_layer_spacing >= 1, "seed_layer_spacing", seed_layer_spacing, ">= 1");
 }
 

@@ -58,6 +58,11 @@ struct AbmOptions {
   bool enable_differentiation = true;
   bool enable_apoptosis = true;
 
+  /// Marrow sites within this distance of a bone end [mm] are cell space; deeper marrow counts as
+  /// outside the tissue region (an MSC stepping there is removed, as in the public code, which keeps
+  /// marrow MSCs only near the bone ends). <= 0 (default): all marrow is cell space.
+  double marrow_depth_mm = 0.0;
+
   // --- initial seeding (seed_initial_cells) ---
   double marrow_seed_depth_mm = 2.0;  ///< marrow MSCs within this distance of each bone end [mm]
   int seed_layer_spacing = 3;         ///< seed every n-th lattice layer (along z) from the bone end

@@ -82,13 +82,24 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
   tissue_.assign(n, std::uint8_t(Tissue::kGranulation));
   nbr_.assign(n, 0);
 
+  // Marrow layers that are cell space.
+  marrow_layer_ok_.assign(std::size_t(nz), options_.marrow_depth_mm > 0 ? 0 : 1);
+  if (options_.marrow_depth_mm > 0) {
+    const int depth = int(std::floor(options_.marrow_depth_mm / lattice_.h + 1e-9));
+    for (const BoneEnd& end : find_bone_ends())
+      for (int o = 0; o < depth; ++o) {
+        const int k = end.layer + end.direction * o;
+        if (k >= 0 && k < nz) marrow_layer_ok_[std::size_t(k)] = 1;
+      }
+  }
+
   // Static neighbour bits of every cell-space site.
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < nz; ++k) {
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
         const std::size_t s = lattice_.index(i, j, k);
-        if (!cell_space(labels_[s])) continue;
+        if (!is_cell_space(s)) continue;
         const int c[3] = {i, j, k};
         const int dim[3] = {nx, ny, nz};
         std::uint16_t bits = 0;
@@ -99,10 +110,10 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
             bits |= std::uint16_t(1u << (kExitShift + d));
             continue;
           }
-          const std::uint8_t l = labels_[std::size_t(std::int64_t(s) + offset_[d])];
-          if (cell_space(l)) bits |= std::uint16_t(1u << d);
-          else if (fixed_solid(l)) bits |= kSolidBit;
-          else if (l == std::uint8_t(Label::kVoid)) bits |= std::uint16_t(1u << (kExitShift + d));
+          const auto t = std::size_t(std::int64_t(s) + offset_[d]);
+          if (is_cell_space(t)) bits |= std::uint16_t(1u << d);
+          else if (fixed_solid(labels_[t])) bits |= kSolidBit;
+          else bits |= std::uint16_t(1u << (kExitShift + d));  // void or excluded marrow
         }
         if (bits & kSolidBit) bits |= kSurfaceBit;
         nbr_[s] = bits;
@@ -123,7 +134,7 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
       for (int j = ej * k_; j < (ej + 1) * k_; ++j)
         for (int i = ei * k_; i < (ei + 1) * k_; ++i) {
           const std::size_t s = lattice_.index(i, j, k);
-          if (cell_space(labels_[s])) f(s);
+          if (is_cell_space(s)) f(s);
         }
   };
 #pragma omp parallel for schedule(static)
@@ -173,6 +184,13 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
         if (block_elems_[bid].end > block_elems_[bid].begin)
           colour_blocks_[(bi & 1) | ((bj & 1) << 1) | ((bk & 1) << 2)].push_back(std::uint32_t(bid));
       }
+}
+
+bool RegenerationModel::is_cell_space(std::size_t s) const {
+  const std::uint8_t l = labels_[s];
+  if (l == std::uint8_t(Label::kMarrow))
+    return marrow_layer_ok_[s / (std::size_t(lattice_.nx) * std::size_t(lattice_.ny))] != 0;
+  return cell_space(l);
 }
 
 std::uint32_t RegenerationModel::element_of(std::size_t s) const {
@@ -236,7 +254,7 @@ void RegenerationModel::update_surface_around(std::size_t s) {
 }
 
 void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
-  if (site >= cell_.size() || !cell_space(labels_[site]))
+  if (site >= cell_.size() || !is_cell_space(site))
     throw std::invalid_argument("place_cell: site " + std::to_string(site) + " is not cell space");
   const bool was = cell_[site] != 0, is = cell != Cell::kNone;
   if (was != is) count_cell(element_of(site), is ? 1 : -1);
@@ -261,7 +279,7 @@ void RegenerationModel::restore_state(std::span<const std::uint8_t> state) {
                                 std::to_string(2 * n));
   for (std::size_t s = 0; s < n; ++s) {
     const std::uint8_t c = state[s];
-    if (c >= kNumCellTypes || (c != 0 && !cell_space(labels_[s])))
+    if (c >= kNumCellTypes || (c != 0 && !is_cell_space(s)))
       throw std::invalid_argument("restore_state: invalid cell at site " + std::to_string(s));
   }
   std::copy(state.begin(), state.begin() + std::ptrdiff_t(n), cell_.begin());
@@ -343,7 +361,8 @@ SeedSummary RegenerationModel::seed_initial_cells() {
         for (int i = 0; i < nx; ++i) {
           const std::size_t s = lattice_.index(i, j, k);
           const std::uint8_t l = labels_[s];
-          if (l == std::uint8_t(Label::kMarrow) && options_.seed_marrow && o < marrow_layers) {
+          if (l == std::uint8_t(Label::kMarrow) && options_.seed_marrow && o < marrow_layers &&
+              is_cell_space(s)) {
             summary.marrow_cells += seed(s);
           } else if (l == std::uint8_t(Label::kCallus) && options_.seed_periosteum && o < perio_layers) {
             const int c[3] = {i, j, k};

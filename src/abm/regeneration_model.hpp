@@ -6,9 +6,10 @@
 /// grid is lattice.coarsened(k): element (I,J,K) holds sites (kI..kI+k-1, ...), k^3 of them. The bone
 /// axis is z.
 ///
-/// Sites: labels kPore, kCallus and kMarrow are cell space (cells live, move and divide there);
-/// kCortical, kScaffold, kPlate and kScrew are fixed solids (surfaces for guided migration); kVoid is
-/// outside the tissue region.
+/// Sites: labels kPore, kCallus and kMarrow are cell space (cells live, move and divide there; marrow
+/// only within marrow_depth_mm of a bone end when that option is set); kCortical, kScaffold, kPlate
+/// and kScrew are fixed solids (surfaces for guided migration); kVoid, excluded marrow and the lattice
+/// edge are outside the tissue region.
 ///
 /// Determinism: every random decision comes from a core::Rng stream whose id is derived from
 /// (day, phase, element or block). Blocks of whole elements, at least 2 x jumps_per_day sites on an
@@ -146,6 +147,7 @@ class RegenerationModel {
   void update_surface_around(std::size_t site);
   void rebuild_surface_bits();
   std::uint32_t element_of(std::size_t site) const;
+  bool is_cell_space(std::size_t site) const;
   void count_cell(std::uint32_t element, int delta);
   void recount_elements();
   void end_of_day();
@@ -162,6 +164,7 @@ class RegenerationModel {
 
   std::vector<std::uint8_t> labels_;
   std::size_t scaffold_sites_ = 0;
+  std::vector<std::uint8_t> marrow_layer_ok_;  ///< per z-layer: marrow there is cell space
   std::vector<std::uint8_t> cell_;
   std::vector<std::uint8_t> age_;
   std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1 migrated, 255 acted otherwise

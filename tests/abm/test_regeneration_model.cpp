@@ -639,3 +639,30 @@ TEST(RegenerationModel, ReducedActivityAfterTheGivenDay) {
 
 }  // namespace
 }  // namespace fgs::abm
+
+namespace fgs::abm {
+namespace {
+
+TEST(RegenerationModel, MarrowDepthLimitsTheMarrowCellSpace) {
+  const core::Grid3 g{40, 40, 100, 0.1};
+  const auto lab = testing::defect_lattice(g, 20, 12.0, 18.0, 20.0, 10, 3);
+  AbmOptions o;
+  o.marrow_depth_mm = 1.0;  // 10 layers from each bone end
+  RegenerationModel m(g, lab, 4, o);
+  const SeedSummary sum = m.seed_initial_cells();
+  EXPECT_GT(sum.marrow_cells, 0u);
+  for (int day = 1; day <= 12; ++day) m.step(day, {});
+  std::size_t near = 0;
+  for (std::size_t s = 0; s < g.size(); ++s) {
+    if (lab[s] != L(core::Label::kMarrow) || !m.cells()[s]) continue;
+    const int k = int(s / (40 * 40));
+    const int o_end = k < 50 ? 19 - k : k - 80;
+    ASSERT_LT(o_end, 10) << "cell in excluded marrow at layer " << k;
+    ++near;
+  }
+  EXPECT_GT(near, 0u);
+  EXPECT_THROW(m.place_cell(g.index(20, 20, 0), Cell::kMsc), std::invalid_argument);  // deep marrow
+}
+
+}  // namespace
+}  // namespace fgs::abm
