@@ -5,4 +5,6 @@ cd "$(dirname "$0")/.."
 scripts/install_deps.sh
 scripts/build.sh
 cd build
+# Spin-waiting OpenMP threads stall badly when the cores are shared; tests never need it.
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 ctest --output-on-failure -j"${FGS_JOBS:-$(nproc)}" --timeout 600

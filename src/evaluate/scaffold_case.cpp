@@ -17,7 +17,11 @@ ScaffoldCase build_case(const geometry::Design& design, const defect::DefectSpec
     return c;
   }
   const geometry::SolvedDesign& solved = c.closure.solved;
-  c.model = defect::build_defect(defect, [&](const core::Grid3& g, std::span<std::uint8_t> labels) {
+  // The scaffold envelope comes from the design; the defect file only says where it sits.
+  defect::DefectSpec placed = defect;
+  placed.scaffold_diameter_mm = design.envelope.diameter_mm;
+  placed.scaffold_height_mm = design.envelope.height_mm;
+  c.model = defect::build_defect(placed, [&](const core::Grid3& g, std::span<std::uint8_t> labels) {
     geometry::voxelize(solved, g, labels);
   });
   const auto counts = c.model.label_counts();

@@ -33,6 +33,12 @@ StressAnalysis analyse_stress(const defect::DefectModel& model, const defect::El
                               int fe_factor, const fem::SolverOptions& solver = {},
                               const std::vector<double>* initial_guess = nullptr);
 
+/// Per element: von Mises [MPa] of D(titanium) applied to the element's centre strain where
+/// scaffold_fraction > 0, else 0. u: 3 per node of problem.grid.
+std::vector<float> scaffold_von_mises(const fem::ElasticProblem& problem, const std::vector<double>& u,
+                                      const defect::SiteMaterial& titanium,
+                                      const std::vector<float>& scaffold_fraction);
+
 /// Element properties of the model at day 0 (tissue spaces granulation), by rule of mixtures.
 defect::ElementProperties day0_properties(const defect::DefectModel& model, int fe_factor);
 

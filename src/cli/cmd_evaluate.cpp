@@ -1,0 +1,202 @@
+// fgscaffold evaluate <design.toml>: coupled FE + agent-based bone regeneration in the plated defect.
+//
+//   fgscaffold evaluate designs/axial_type2.toml --days 150
+//   fgscaffold evaluate designs/axial_type2.toml --days 60 --replicates 3 --element-mm 1.0
+//
+// Steps: 1 read design and defect (strict), 2 porosity closure and defect lattice, 3 day-0 stress,
+// 4 the day loop (FE every 3 days from day 6, cells every day), 5 replicates with seeds S, S+1, ...,
+// 6 evaluation.json, timeseries.csv, tissue maps at the snapshot days, ingrowth curve, manifest.
+#include <cmath>
+#include <cstdio>
+
+#include "abm/rules.hpp"
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "evaluate/regeneration.hpp"
+#include "io/csv.hpp"
+#include "io/defect_io.hpp"
+#include "io/design_io.hpp"
+#include "io/image.hpp"
+#include "io/plot.hpp"
+#include "io/run_folder.hpp"
+#include "io/strict_toml.hpp"
+
+namespace fgs::cli {
+namespace {
+
+struct EvaluateOptions {
+  std::string defect = "designs/defects/ovine_femur_30mm.toml";
+  int days = 150;
+  int replicates = 1;
+  double element_mm = 1.0;
+  std::vector<int> snapshot_days{30, 60, 90, 120, 150};
+  std::string strain = "tensor";
+  std::string velocity = "darcy";
+};
+EvaluateOptions e_opts;
+
+// Tissue-map colours of the paper (Figures 4–5), by evaluate::map code.
+const std::vector<io::Rgb> kPalette{
+    {255, 255, 255},  // empty pore / callus space
+    {0, 0, 0},        // scaffold
+    {80, 80, 80},     // bone (cortical)
+    {40, 170, 60},    // MSC
+    {230, 190, 30},   // mature osteoblast
+    {200, 200, 200},  // immature osteoblast
+    {220, 40, 40},    // chondrocyte
+    {40, 80, 220},    // fibroblast
+    {238, 242, 246},  // outside the model
+    {140, 140, 160},  // plate / screw
+    {252, 236, 236},  // marrow without cells
+};
+const std::vector<std::string> kLegend{"empty",        "scaffold",  "bone",        "MSC",
+                                       "mature OB",    "immature OB", "chondrocyte", "fibroblast",
+                                       "",             "plate/screw", "marrow"};
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / double(v.size());
+}
+double sd_of(const std::vector<double>& v) {
+  if (v.size() < 2) return 0;
+  const double m = mean_of(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / double(v.size() - 1));
+}
+
+int run_evaluate(const CommonOptions& common) {
+  const EvaluateOptions opt = e_opts;
+  // 1. Inputs.
+  const geometry::Design design = io::load_design(common.input);
+  const defect::DefectSpec spec = io::load_defect(opt.defect);
+  if (opt.days < 0 || opt.days > 2000)
+    throw core::InputError("", "--days", std::to_string(opt.days), "must be in [0, 2000]");
+  if (opt.replicates < 1 || opt.replicates > 100)
+    throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
+  evaluate::RegenerationOptions ro;
+  ro.fidelity.horizon_days = opt.days;
+  ro.fidelity.fe_element_mm = opt.element_mm;
+  ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
+  ro.elastic.threads = common.threads;
+  ro.poro.strain = opt.strain == "engineering" ? fem::PoroShearStrain::kEngineering : fem::PoroShearStrain::kTensor;
+  ro.poro.velocity = opt.velocity == "seepage" ? fem::FluidVelocity::kSeepage : fem::FluidVelocity::kDarcyFlux;
+  for (int d : opt.snapshot_days)
+    if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
+
+  // 2. Closure and lattice.
+  progress(common, "evaluate " + design.name + ": porosity closure and defect lattice");
+  const evaluate::ScaffoldCase c = evaluate::build_case(design, spec);
+  if (!c.feasible) throw core::InputError(common.input, "", "", "design infeasible: " + c.infeasible_reason);
+
+  // 3–5. Day loop per replicate.
+  std::vector<evaluate::RegenerationRun> runs;
+  for (int r = 0; r < opt.replicates; ++r) {
+    ro.fidelity.seed = common.seed + std::uint64_t(r);
+    const std::string tag = opt.replicates > 1 ? " [replicate " + std::to_string(r + 1) + "/" +
+                                                     std::to_string(opt.replicates) + "]"
+                                               : "";
+    runs.push_back(evaluate::run_regeneration(
+        c, ro, [&](const std::string& line) { progress(common, "evaluate " + design.name + tag + ": " + line); }));
+  }
+  progress(common, "evaluate " + design.name + ": done", true);
+
+  // 6. Outputs.
+  io::RunFolder run(common.run_dir());
+  const auto& first = runs.front();
+  io::CsvWriter ts({"day", "replicate", "ingrowth_percent", "immature_percent", "msc", "fibroblast",
+                    "chondrocyte", "immature_osteoblast", "mature_osteoblast", "pore_granulation",
+                    "pore_fibrous", "pore_cartilage", "pore_immature_bone", "pore_mature_bone", "fe_update",
+                    "scaffold_peak_von_mises_MPa", "scaffold_p99_von_mises_MPa", "mean_stimulus_pores"});
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    for (const auto& d : runs[r].days)
+      ts.add_row({std::int64_t(d.day), std::int64_t(r), d.ingrowth_percent, d.immature_percent,
+                  std::int64_t(d.cells[1]), std::int64_t(d.cells[2]), std::int64_t(d.cells[3]),
+                  std::int64_t(d.cells[4]), std::int64_t(d.cells[5]), d.scaffold_tissue[0],
+                  d.scaffold_tissue[1], d.scaffold_tissue[2], d.scaffold_tissue[3], d.scaffold_tissue[4],
+                  std::int64_t(d.fe_update), d.peak_von_mises_MPa, d.p99_von_mises_MPa, d.mean_stimulus_pores});
+  run.write("timeseries.csv", ts.str());
+
+  // Ingrowth curve (mean over replicates) and tissue maps of the first replicate.
+  std::vector<double> days, mean_ing, mean_imm;
+  nlohmann::json per_day = nlohmann::json::array();
+  for (int d = 0; d <= opt.days; ++d) {
+    std::vector<double> ing, imm;
+    for (const auto& rr : runs) {
+      ing.push_back(rr.evaluation.ingrowth_percent[d]);
+      imm.push_back(rr.evaluation.immature_percent[d]);
+    }
+    days.push_back(d);
+    mean_ing.push_back(mean_of(ing));
+    mean_imm.push_back(mean_of(imm));
+    if (d % 30 == 0 || d == opt.days)
+      per_day.push_back({{"day", d}, {"ingrowth_percent_mean", mean_of(ing)}, {"ingrowth_percent_sd", sd_of(ing)},
+                         {"immature_percent_mean", mean_of(imm)}, {"immature_percent_sd", sd_of(imm)}});
+  }
+  io::PlotSpec ps;
+  ps.title = design.name + ": bone ingrowth";
+  ps.x_label = "day";
+  ps.y_label = "% of scaffold pore volume";
+  ps.x_min = 0;
+  ps.y_min = 0;
+  const std::vector<io::Series> series{{"mature bone", days, mean_ing, {200, 150, 0}, false, true},
+                                       {"immature bone", days, mean_imm, {120, 120, 120}, false, true}};
+  run.write("ingrowth.png", io::encode_png(io::line_plot(series, ps)));
+  run.write("ingrowth.svg", io::line_plot_svg(series, ps));
+  for (const auto& s : first.snapshots) {
+    char name[64];
+    std::snprintf(name, sizeof name, "tissue_xz_day%03d.png", s.day);
+    run.write(name, io::encode_png(io::category_map(s.codes, s.width, s.height, kPalette, kLegend,
+                                                    design.name + ", day " + std::to_string(s.day) +
+                                                        " (x-z mid-plane, +x right, proximal up)",
+                                                    2)));
+  }
+
+  nlohmann::json out;
+  out["design"] = design.name;
+  out["defect"] = spec.name;
+  out["horizon_days"] = opt.days;
+  out["replicates"] = opt.replicates;
+  out["seeds"] = nlohmann::json::array();
+  for (int r = 0; r < opt.replicates; ++r) out["seeds"].push_back(common.seed + std::uint64_t(r));
+  out["fe_element_mm"] = opt.element_mm;
+  out["lattice_mm"] = spec.mesh.lattice_mm;
+  out["ingrowth"] = per_day;
+  out["ingrowth_definition"] = "mature-bone pore sites / scaffold pore sites, percent";
+  out["porosity"] = {{"target", first.evaluation.porosity_target}, {"model", first.evaluation.porosity_model},
+                     {"voxel_in_defect", first.evaluation.porosity_voxel}};
+  out["day0_scaffold_von_mises"] = {{"max_MPa", first.evaluation.peak_von_mises_MPa},
+                                    {"p99_MPa", first.evaluation.p99_von_mises_MPa},
+                                    {"p999_MPa", first.evaluation.p999_von_mises_MPa}};
+  out["options"] = {{"strain", opt.strain}, {"fluid_velocity", opt.velocity}};
+  out["timing_s"] = {{"fe", first.fe_s}, {"abm", first.abm_s}, {"setup", first.setup_s},
+                     {"total_per_replicate", first.evaluation.wall_time_s}};
+  out["fe_solves"] = first.fe_solves;
+  out["units"] = {{"stress", "MPa"}, {"length", "mm"}, {"time", "day"}};
+  run.write_json("evaluation.json", out);
+  run.write_manifest("evaluate", {{"design", common.input}, {"defect", opt.defect}, {"days", opt.days},
+                                  {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
+                                  {"seed", common.seed}, {"threads", common.threads}});
+  run.commit();
+  if (!common.quiet) std::printf("%s\n", run.final_dir().string().c_str());
+  return 0;
+}
+
+const bool registered = register_command(
+    {"evaluate", "coupled FE + agent-based bone regeneration of a design in the plated defect",
+     [](CLI::App& app) {
+       app.add_option("--defect", e_opts.defect, "defect file")->capture_default_str();
+       app.add_option("--days", e_opts.days, "days to simulate")->capture_default_str();
+       app.add_option("--replicates", e_opts.replicates, "seeds to run (seed, seed+1, ...)")->capture_default_str();
+       app.add_option("--element-mm", e_opts.element_mm, "FE element edge [mm] (lattice multiple)")->capture_default_str();
+       app.add_option("--snapshot-days", e_opts.snapshot_days, "days of the tissue maps")->capture_default_str();
+       app.add_option("--strain", e_opts.strain, "octahedral shear strain definition")
+           ->check(CLI::IsMember({"tensor", "engineering"}))->capture_default_str();
+       app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
+           ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
+     },
+     run_evaluate});
+
+}  // namespace
+}  // namespace fgs::cli

@@ -1,0 +1,287 @@
+#include "evaluate/regeneration.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <algorithm>
+#include <deque>
+#include <sstream>
+
+#include "abm/regeneration_model.hpp"
+#include "abm/rules.hpp"
+#include "core/error.hpp"
+#include "defect/fe_problem.hpp"
+#include "defect/materials.hpp"
+#include "defect/stress_report.hpp"
+#include "evaluate/stress_analysis.hpp"
+#include "geometry/design.hpp"
+
+namespace fgs::evaluate {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr std::uint8_t kTissueIdBase = 8;  // material table: 8 label materials, then the 5 tissues
+
+/// Label materials followed by the tissues in abm::Tissue order.
+std::vector<defect::SiteMaterial> material_table(const defect::Materials& m) {
+  auto table = defect::label_materials(m);
+  table.resize(kTissueIdBase);
+  for (const auto* t : {&m.granulation, &m.fibrous, &m.cartilage, &m.immature_bone, &m.mature_bone})
+    table.push_back(*t);
+  return table;
+}
+
+/// Per-site material ids: the label's material, or the tissue the cells laid down in cell space.
+void site_materials(const std::vector<std::uint8_t>& labels, const std::vector<std::uint8_t>& tissue,
+                    std::vector<std::uint8_t>& ids) {
+  ids.resize(labels.size());
+  const auto pore = std::uint8_t(core::Label::kPore), callus = std::uint8_t(core::Label::kCallus),
+             marrow = std::uint8_t(core::Label::kMarrow);
+  const auto granulation = std::uint8_t(abm::Tissue::kGranulation);
+#pragma omp parallel for schedule(static)
+  for (std::size_t s = 0; s < labels.size(); ++s) {
+    const std::uint8_t l = labels[s];
+    if (l == pore || l == callus)
+      ids[s] = std::uint8_t(kTissueIdBase + tissue[s]);
+    else if (l == marrow)
+      ids[s] = tissue[s] == granulation ? marrow : std::uint8_t(kTissueIdBase + tissue[s]);
+    else
+      ids[s] = l;
+  }
+}
+
+/// Element-wise mean of the properties in `history` (matrix maturation).
+defect::ElementProperties moving_average(const std::deque<defect::ElementProperties>& history) {
+  defect::ElementProperties avg = history.back();
+  const float w = 1.0f / float(history.size());
+  auto fields = [](defect::ElementProperties& p) {
+    return std::array<std::vector<float>*, 7>{&p.youngs_MPa,  &p.poisson,         &p.permeability_mm4_per_Ns,
+                                              &p.porosity,    &p.biot_alpha,      &p.storage_per_MPa,
+                                              &p.filled_fraction};
+  };
+  auto out = fields(avg);
+  for (auto* f : out) std::fill(f->begin(), f->end(), 0.0f);
+  for (const auto& h : history) {
+    auto in = fields(const_cast<defect::ElementProperties&>(h));
+    for (std::size_t a = 0; a < out.size(); ++a)
+      for (std::size_t e = 0; e < out[a]->size(); ++e) (*out[a])[e] += w * (*in[a])[e];
+  }
+  return avg;
+}
+
+/// Code of one site for the tissue maps (see kNumMapCodes).
+std::uint8_t map_code(std::uint8_t label, std::uint8_t cell) {
+  switch (core::Label(label)) {
+    case core::Label::kVoid: return 8;
+    case core::Label::kScaffold: return 1;
+    case core::Label::kCortical: return 2;
+    case core::Label::kPlate:
+    case core::Label::kScrew: return 9;
+    default: break;
+  }
+  switch (abm::Cell(cell)) {
+    case abm::Cell::kMsc: return 3;
+    case abm::Cell::kMatureOsteoblast: return 4;
+    case abm::Cell::kImmatureOsteoblast: return 5;
+    case abm::Cell::kChondrocyte: return 6;
+    case abm::Cell::kFibroblast: return 7;
+    default: break;
+  }
+  return core::Label(label) == core::Label::kMarrow ? 10 : 0;
+}
+
+TissueSnapshot snapshot(const defect::DefectModel& model, const abm::RegenerationModel& abm, int day) {
+  const core::Grid3& g = model.lattice;
+  // x–z plane through the axis (the axis lies on a site boundary: take the first row at y > 0).
+  const int j = std::clamp(int(std::floor((0.5 * g.h - g.origin[1]) / g.h)), 0, g.ny - 1);
+  const int margin = int(std::lround(5.0 / g.h));
+  const int k0 = std::max(0, model.defect_k0 - margin), k1 = std::min(g.nz, model.defect_k1 + margin);
+  TissueSnapshot s;
+  s.day = day;
+  s.width = g.nx;
+  s.height = k1 - k0;
+  s.codes.resize(std::size_t(s.width) * s.height);
+  const auto& labels = model.labels;
+  const auto& cells = abm.cells();
+  for (int row = 0; row < s.height; ++row)
+    for (int i = 0; i < g.nx; ++i) {
+      const std::size_t site = g.index(i, j, k1 - 1 - row);
+      s.codes[std::size_t(row) * s.width + i] = map_code(labels[site], cells[site]);
+    }
+  return s;
+}
+
+}  // namespace
+
+void RegenerationOptions::validate() const {
+  auto bad = [](const std::string& key, double v, const std::string& rule) {
+    std::ostringstream o;
+    o << v;
+    throw core::InputError("evaluation options", key, o.str(), rule);
+  };
+  if (fidelity.horizon_days < 0 || fidelity.horizon_days > 2000) bad("horizon_days", fidelity.horizon_days, "must be in [0, 2000]");
+  if (!(fidelity.lattice_mm > 0)) bad("lattice_mm", fidelity.lattice_mm, "must be > 0");
+  if (!(fidelity.fe_element_mm >= fidelity.lattice_mm)) bad("fe_element_mm", fidelity.fe_element_mm, "must be >= lattice_mm");
+  if (fidelity.fe_update_every_days < 1) bad("fe_update_every_days", fidelity.fe_update_every_days, "must be >= 1");
+  if (fidelity.first_fe_update_day < 1) bad("first_fe_update_day", fidelity.first_fe_update_day, "must be >= 1");
+  if (moving_average_days < 1 || moving_average_days > 100) bad("moving_average_days", moving_average_days, "must be in [1, 100]");
+  if (!(ramp_time_s > 0)) bad("ramp_time_s", ramp_time_s, "must be > 0");
+  if (ramp_steps < 1 || ramp_steps > 100) bad("ramp_steps", ramp_steps, "must be in [1, 100]");
+  poro.validate();
+  elastic.validate();
+}
+
+RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOptions& opt,
+                                 const ProgressFn& progress) {
+  opt.validate();
+  if (!c.feasible) throw std::invalid_argument("run_regeneration: infeasible case");
+  const defect::DefectModel& model = c.model;
+  const Fidelity& fid = opt.fidelity;
+  if (std::abs(fid.lattice_mm - model.lattice.h) > 1e-9)
+    throw core::InputError("evaluation options", "lattice_mm", std::to_string(fid.lattice_mm),
+                           "must equal the defect's mesh.lattice_mm (" + std::to_string(model.lattice.h) + ")");
+  const double ratio = fid.fe_element_mm / model.lattice.h;
+  const int k = int(std::lround(ratio));
+  if (std::abs(ratio - k) > 1e-6 || model.spec.mesh.grid_multiple % k != 0)
+    throw core::InputError("evaluation options", "fe_element_mm", std::to_string(fid.fe_element_mm),
+                           "must be lattice_mm times a divisor of the defect's mesh.grid_multiple");
+
+  RegenerationRun run;
+  Evaluation& ev = run.evaluation;
+  ev.horizon_days = fid.horizon_days;
+  ev.porosity_target = c.closure.target_porosity;
+  ev.porosity_model = c.closure.model_porosity;
+  ev.porosity_voxel = c.voxel_porosity;
+  const auto t_start = Clock::now();
+
+  // Day 0: the scaffold's stress in granulation tissue (elastic, as the paper's stress results).
+  auto t0 = Clock::now();
+  const auto props0 = day0_properties(model, k);
+  const StressAnalysis day0 = analyse_stress(model, props0, k, opt.elastic);
+  ev.peak_von_mises_MPa = day0.report.max_MPa;
+  ev.p99_von_mises_MPa = day0.report.p99_MPa;
+  ev.p999_von_mises_MPa = day0.report.p999_MPa;
+  run.fe_s += since(t0);
+
+  // The cells.
+  t0 = Clock::now();
+  abm::AbmOptions ao = opt.abm;
+  ao.seed = fid.seed;
+  abm::RegenerationModel cells(model.lattice, model.labels, k, ao);
+  cells.seed_initial_cells();
+  const auto table = material_table(model.spec.materials);
+  std::vector<std::uint8_t> ids;
+  std::deque<defect::ElementProperties> history{props0};
+  run.setup_s = since(t0);
+
+  auto record = [&](int day) {
+    const abm::Metrics m = cells.metrics();
+    DayRecord r;
+    r.day = day;
+    r.ingrowth_percent = 100.0 * m.ingrowth;
+    r.immature_percent = 100.0 * m.immature_fraction;
+    for (int i = 0; i < 6; ++i) r.cells[i] = m.cell_counts[i];
+    for (int i = 0; i < 5; ++i) r.scaffold_tissue[i] = m.scaffold_tissue_fractions[i];
+    ev.ingrowth_percent.push_back(r.ingrowth_percent);
+    ev.immature_percent.push_back(r.immature_percent);
+    run.days.push_back(r);
+  };
+  auto keep_snapshot = [&](int day) {
+    for (int d : opt.snapshot_days)
+      if (d == day) run.snapshots.push_back(snapshot(model, cells, day));
+  };
+  record(0);
+  run.days[0].peak_von_mises_MPa = day0.report.max_MPa;
+  run.days[0].p99_von_mises_MPa = day0.report.p99_MPa;
+  keep_snapshot(0);
+
+  std::vector<float> stimulus;  // per element; empty until the first FE update
+  fem::PoroelasticSolution last;
+  bool have_last = false;
+  const auto scaffold_fraction = day0.scaffold_fraction;
+  const auto pore_fraction =
+      defect::label_fraction(model.lattice, model.labels, k, std::uint8_t(core::Label::kPore));
+
+  for (int day = 1; day <= fid.horizon_days; ++day) {
+    // 1. FE update: moving-average properties -> poroelastic solve -> stimulus.
+    bool fe_update = day >= fid.first_fe_update_day && (day - fid.first_fe_update_day) % fid.fe_update_every_days == 0;
+    defect::StressReport update_report;
+    double mean_s = 0;
+    if (fe_update) {
+      t0 = Clock::now();
+      const auto avg = moving_average(history);
+      const fem::PoroelasticProblem problem =
+          defect::make_poroelastic_problem(model, k, avg, opt.ramp_time_s, opt.ramp_steps);
+      fem::PoroelasticSolution sol = solve_poroelastic(problem, opt.poro, have_last ? &last : nullptr);
+      if (sol.status != core::SolveStatus::kConverged)
+        throw std::runtime_error("poroelastic solve did not converge on day " + std::to_string(day) +
+                                 " (relative residual " + std::to_string(sol.relative_residual) + ")");
+      stimulus.resize(sol.octahedral_shear_strain.size());
+      double sum = 0, n = 0;
+      for (std::size_t e = 0; e < stimulus.size(); ++e) {
+        stimulus[e] = float(abm::stimulus(sol.octahedral_shear_strain[e], sol.fluid_velocity_mm_per_s[e]));
+        if (pore_fraction[e] > 0) sum += stimulus[e], n += 1;
+      }
+      mean_s = n > 0 ? sum / n : 0;
+      const auto vm = scaffold_von_mises(problem.solid, sol.displacement_mm, model.spec.materials.titanium,
+                                         scaffold_fraction);
+      update_report = defect::scaffold_stress_report(problem.solid.grid, vm, scaffold_fraction);
+      last = std::move(sol);
+      have_last = true;
+      run.fe_solves++;
+      run.fe_s += since(t0);
+    }
+
+    // 2. The cells' day, then the new matrix into the property history.
+    t0 = Clock::now();
+    cells.step(day, stimulus);
+    site_materials(model.labels, cells.tissue(), ids);
+    history.push_back(defect::block_average(model.lattice, ids, table, k));
+    while (int(history.size()) > opt.moving_average_days) history.pop_front();
+    record(day);
+    keep_snapshot(day);
+    run.abm_s += since(t0);
+    if (fe_update) {
+      run.days.back().fe_update = true;
+      run.days.back().peak_von_mises_MPa = update_report.max_MPa;
+      run.days.back().p99_von_mises_MPa = update_report.p99_MPa;
+      run.days.back().mean_stimulus_pores = mean_s;
+    }
+    if (progress) {
+      const double elapsed = since(t_start);
+      const double left = elapsed / day * (fid.horizon_days - day);
+      std::ostringstream line;
+      line.setf(std::ios::fixed);
+      line.precision(1);
+      line << "day " << day << "/" << fid.horizon_days << "  ingrowth " << run.days.back().ingrowth_percent
+           << " %  elapsed " << elapsed << " s  left ~" << left << " s";
+      progress(line.str());
+    }
+  }
+  ev.wall_time_s = since(t_start);
+  return run;
+}
+
+Evaluation evaluate_design(const geometry::Design& design, const defect::DefectSpec& defect,
+                           const Fidelity& fidelity, const ProgressFn& progress) {
+  const auto t0 = Clock::now();
+  ScaffoldCase c = build_case(design, defect);
+  if (!c.feasible) {
+    Evaluation ev;
+    ev.feasible = false;
+    ev.infeasible_reason = c.infeasible_reason;
+    ev.horizon_days = fidelity.horizon_days;
+    ev.porosity_target = c.closure.target_porosity;
+    ev.wall_time_s = since(t0);
+    return ev;
+  }
+  RegenerationOptions opt;
+  opt.fidelity = fidelity;
+  Evaluation ev = run_regeneration(c, opt, progress).evaluation;
+  ev.wall_time_s = since(t0);
+  return ev;
+}
+
+}  // namespace fgs::evaluate

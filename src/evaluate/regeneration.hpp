@@ -1,0 +1,70 @@
+#pragma once
+/// The coupled FE + agent-based regeneration run: one iteration a day. Each FE update day the tissue
+/// of the lattice (10-day moving average of its rule-of-mixtures properties) becomes a poroelastic FE
+/// problem whose octahedral shear strain and fluid velocity give the stimulus S per element; the
+/// cells act on S until the next update; their matrix changes the properties.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "abm/options.hpp"
+#include "evaluate/evaluation.hpp"
+#include "evaluate/evaluator.hpp"
+#include "evaluate/scaffold_case.hpp"
+#include "fem/elastic_solver.hpp"
+#include "fem/poroelastic.hpp"
+
+namespace fgs::evaluate {
+
+/// Everything an evaluation can be tuned by beyond its fidelity; defaults are the documented model.
+struct RegenerationOptions {
+  Fidelity fidelity;
+  abm::AbmOptions abm;                ///< rates and rule options (abm.seed is set from fidelity.seed)
+  fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
+  fem::SolverOptions elastic;         ///< day-0 stress solve
+  int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
+  double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
+  int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
+  std::vector<int> snapshot_days;     ///< days whose x–z mid-plane tissue map is kept
+  /// Throws core::InputError naming the field.
+  void validate() const;
+};
+
+/// One kept x–z mid-plane of the lattice: codes per site (row 0 = top = largest z), see map_codes().
+struct TissueSnapshot {
+  int day = 0;
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> codes;
+};
+
+/// Code of a mid-plane site for the tissue maps: 0 empty, 1 scaffold, 2 bone (cortical), 3 MSC,
+/// 4 mature osteoblast, 5 immature osteoblast, 6 chondrocyte, 7 fibroblast, 8 outside the model,
+/// 9 plate / screw, 10 marrow (empty).
+inline constexpr int kNumMapCodes = 11;
+
+/// Daily record.
+struct DayRecord {
+  int day = 0;
+  double ingrowth_percent = 0, immature_percent = 0;
+  std::array<std::size_t, 6> cells{};      ///< per abm::Cell
+  std::array<double, 5> scaffold_tissue{}; ///< per abm::Tissue, fraction of pore sites
+  bool fe_update = false;
+  double peak_von_mises_MPa = 0, p99_von_mises_MPa = 0;  ///< scaffold, at FE updates (else 0)
+  double mean_stimulus_pores = 0;          ///< mean S over elements with pore sites (FE updates)
+};
+
+struct RegenerationRun {
+  Evaluation evaluation;
+  std::vector<DayRecord> days;              ///< day 0..horizon
+  std::vector<TissueSnapshot> snapshots;
+  double fe_s = 0, abm_s = 0, setup_s = 0;  ///< wall time split [s]
+  int fe_solves = 0;
+  std::size_t fe_unknowns = 0;
+};
+
+/// Run the coupled model on a built case. The case must be feasible.
+RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOptions& options,
+                                 const ProgressFn& progress = {});
+
+}  // namespace fgs::evaluate
