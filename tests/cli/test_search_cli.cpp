@@ -52,7 +52,7 @@ TEST(SearchCli, UnknownObjectiveIsBadInput) {
   const fs::path out = kTmp / "out-unknown";
   std::string err;
   EXPECT_EQ(run("pareto " + study.string() + " --quiet --out " + out.string(), &err), 2);
-  EXPECT_NE(err.find("objectives.name"), std::string::npos) << err;
+  EXPECT_NE(err.find("objectives[0].name"), std::string::npos) << err;
   EXPECT_NE(err.find("registered objective"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(out));
 }
