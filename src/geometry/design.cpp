@@ -67,8 +67,6 @@ ValidationError validate(const Design& d) {
   const bool cubic = l.type == LatticeType::kCubicSquare || l.type == LatticeType::kCubicRound;
   if (l.grading == Grading::kStrut) {
     if (!(l.cell_mm > 0.0 && l.cell_mm <= 100.0)) return {"lattice.cell_mm", num(l.cell_mm), "must be in (0, 100]"};
-    if (l.type == LatticeType::kGyroid)
-      return {"lattice.grading", "\"strut\"", "the gyroid supports grading = \"cell\" only"};
   } else {
     if (p.family == ProfileFamily::kAxialRadial)
       return {"lattice.grading", "\"cell\"",

@@ -20,8 +20,9 @@ namespace fgs::geometry {
 enum class LatticeType { kCubicSquare, kCubicRound, kGyroid, kSchwarzP };
 
 /// How the pore size is graded.
-///  - kStrut: fixed cell size; the local strut thickness (cubic) or level (Schwarz-P) follows p(r, z),
-///    so local porosity varies with p.
+///  - kStrut: fixed cell size; the local strut thickness (cubic) or level (TPMS: Schwarz-P from the
+///    window width, gyroid from the tabulated inscribed sphere) follows p(r, z), so local porosity
+///    varies with p.
 ///  - kCell: fixed strut ratio / level; the local cell size follows p(r, z) through the integrated
 ///    phase (u_z = integral dz / a(z); radially u = x * integral dr / a(r) / r), so cells are not
 ///    distorted along the gradient and local porosity is constant.
@@ -37,7 +38,7 @@ enum class AxialMode { kSymmetric, kMonotone };
 enum class Shape { kLinear, kCosine, kPower, kPiecewise };
 
 /// The variable that the porosity closure solves (its value in the design is the initial guess).
-///  - kCellSize: lattice.cell_mm (kStrut grading; cubic or Schwarz-P).
+///  - kCellSize: lattice.cell_mm (kStrut grading).
 ///  - kStrutRatio: lattice.strut_ratio (kCell grading; cubic).
 ///  - kLevel: lattice.level (kCell grading; gyroid or Schwarz-P).
 ///  - kPoreScale: profile.scale, a factor on the whole profile (kStrut grading).

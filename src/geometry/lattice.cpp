@@ -134,7 +134,9 @@ struct FieldEval {
     const LatticeType type = d.lattice.type;
     if (d.lattice.grading == Grading::kStrut) {
       const double ux = x / cell, uy = y / cell, uz = (z - 0.5 * H) / cell;
-      const double param = cubic ? 0.5 * (cell - pore) / cell : std::cos(M_PI * pore / cell);
+      const double param = cubic                           ? 0.5 * (cell - pore) / cell
+                           : type == LatticeType::kSchwarzP ? std::cos(M_PI * pore / cell)
+                                                            : gyroid_level_from_pore_fraction(pore / cell);
       return solid_lattice(type, ux, uy, uz, param);
     }
     const double param = cubic ? 0.5 * d.lattice.strut_ratio : d.lattice.level;
@@ -155,7 +157,25 @@ struct FieldEval {
   }
 };
 
+struct GyroidTable {
+  std::vector<double> levels, fractions;
+  GyroidTable() {
+    for (int i = 0; i <= 96; ++i) {
+      const double t = -1.2 + 0.025 * i;
+      levels.push_back(t);
+      fractions.push_back(2.0 * gyroid_room_radius(t) / kTwoPi);
+    }
+  }
+};
+const GyroidTable& gyroid_table() {
+  static const GyroidTable table;
+  return table;
+}
+
 }  // namespace
+
+const std::vector<double>& gyroid_table_levels() { return gyroid_table().levels; }
+const std::vector<double>& gyroid_table_pore_fractions() { return gyroid_table().fractions; }
 
 double pore_fraction(LatticeType type, double v) {
   switch (type) {

@@ -2,6 +2,8 @@
 /// The local lattice model shared by the porosity closure (templated so Ceres Jets flow through it) and
 /// the voxeliser (double): pore size p(r, z), local cell size, strut thickness and solid fraction.
 #include <cmath>
+#include <type_traits>
+#include <vector>
 
 #include "geometry/design.hpp"
 
@@ -120,6 +122,41 @@ double pore_fraction(LatticeType type, double ratio_or_level);
 /// acos(-level) / pi; gyroid the inscribed sphere of the solid network, pore_fraction(-level).
 double strut_fraction(LatticeType type, double ratio_or_level);
 
+/// Gyroid pore fraction table: levels t_i (increasing, -1.2 .. 1.2) and pore_fraction(gyroid, t_i)
+/// (decreasing), computed once on first use.
+const std::vector<double>& gyroid_table_levels();
+const std::vector<double>& gyroid_table_pore_fractions();
+
+/// The value part of a double or a Ceres Jet (member `a`).
+template <class T>
+double scalar_of(const T& v) {
+  if constexpr (std::is_arithmetic_v<T>) return double(v);
+  else return v.a;
+}
+
+/// Gyroid level whose pore fraction is q (piecewise-linear inverse of the table; differentiable in
+/// q between nodes). Valid for q in [q(1.2), q(-1.2)].
+template <class T>
+T gyroid_level_from_pore_fraction(const T& q) {
+  const auto& t = gyroid_table_levels();
+  const auto& c = gyroid_table_pore_fractions();
+  const double qs = scalar_of(q);
+  std::size_t i = 0;
+  while (i + 2 < c.size() && c[i + 1] > qs) ++i;
+  return T(t[i]) + (q - c[i]) * ((t[i + 1] - t[i]) / (c[i + 1] - c[i]));
+}
+
+/// Gyroid pore fraction at level t by interpolation of the table.
+template <class T>
+T gyroid_pore_fraction_interp(const T& level) {
+  const auto& t = gyroid_table_levels();
+  const auto& c = gyroid_table_pore_fractions();
+  const double ls = scalar_of(level);
+  std::size_t i = 0;
+  while (i + 2 < t.size() && t[i + 1] < ls) ++i;
+  return T(c[i]) + (level - t[i]) * ((c[i + 1] - c[i]) / (t[i + 1] - t[i]));
+}
+
 /// Local state of the lattice at one point.
 template <class T>
 struct LocalState {
@@ -144,10 +181,14 @@ LocalState<T> local_state(const Design& d, const Params<T>& p, double r, double 
     s.strut_mm = p.cell_mm - s.pore_mm;
     if (cubic) {
       s.solid_fraction = cubic_solid_fraction(type, s.strut_mm / p.cell_mm);
-    } else {  // Schwarz-P: level from the window width, acos(level) = pi p / a
+    } else if (type == LatticeType::kSchwarzP) {  // level from the window width, acos(level) = pi p / a
       using std::cos;
       const T level = cos(M_PI * s.pore_mm / p.cell_mm);
       s.solid_fraction = tpms_solid_fraction(type, level);
+    } else {  // gyroid: level from the inscribed-sphere table; strut = solid network's sphere
+      const T level = gyroid_level_from_pore_fraction(T(s.pore_mm / p.cell_mm));
+      s.solid_fraction = tpms_solid_fraction(type, level);
+      s.strut_mm = p.cell_mm * gyroid_pore_fraction_interp(T(-level));
     }
   } else if (cubic) {
     s.cell_mm = s.pore_mm / (1.0 - p.strut_ratio);

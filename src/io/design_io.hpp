@@ -13,7 +13,8 @@
 ///   [profile.radial]  shape, pore_start_mm / pore_end_mm (radial) or factor_start / factor_end
 ///                     (axial_radial), exponent, s + pore_mm / factor arrays (piecewise)
 ///   [closure]   variable = cell_size | strut_ratio | level | pore_scale | pore_start | pore_end,
-///               target_porosity (0.45), min_pore_mm (0.3), min_strut_mm (0.3)
+///               target_porosity (0.45), min_pore_mm (0.3), min_strut_mm (0.3), model_offset (0;
+///               written into solved designs by the voxel check of porosity::close)
 #include <string>
 
 #include "geometry/design.hpp"

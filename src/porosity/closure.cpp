@@ -102,6 +102,7 @@ void set_slot(Design& d, double v) {
 /// Smallest pore and strut over the envelope at closure value v (sampled, ends included).
 struct Limits {
   double min_pore, min_strut, max_pore;
+  bool valid;  ///< the local lattice exists everywhere (gyroid: pore / cell inside its table)
 };
 Limits limits_at(const Design& base, double v) {
   Design d = base;
@@ -116,7 +117,9 @@ Limits limits_at(const Design& base, double v) {
   const Params<double> p = params_of<double>(d);
   const double R = 0.5 * d.envelope.diameter_mm, Ri = 0.5 * d.envelope.inner_diameter_mm;
   const double H = d.envelope.height_mm;
-  Limits l{1e300, 1e300, -1e300};
+  Limits l{1e300, 1e300, -1e300, true};
+  const bool gyroid_strut = d.lattice.grading == Grading::kStrut && d.lattice.type == LatticeType::kGyroid;
+  const double qmin = gyroid_table_pore_fractions().back(), qmax = gyroid_table_pore_fractions().front();
   const int n = 65;
   for (int a = 0; a < n; ++a)
     for (int b = 0; b < n; ++b) {
@@ -124,6 +127,10 @@ Limits limits_at(const Design& base, double v) {
       l.min_pore = std::min(l.min_pore, st.pore_mm);
       l.max_pore = std::max(l.max_pore, st.pore_mm);
       l.min_strut = std::min(l.min_strut, st.strut_mm);
+      if (gyroid_strut) {
+        const double q = st.pore_mm / st.cell_mm;
+        l.valid = l.valid && q >= qmin && q <= qmax;
+      }
     }
   return l;
 }
@@ -133,8 +140,12 @@ std::pair<double, double> topological_range(const Design& d) {
   const double eps = 1e-9;
   switch (d.closure.variable) {
     case ClosureVariable::kCellSize: {
-      const double pmax = limits_at(d, d.lattice.cell_mm).max_pore;
-      return {pmax * (1.0 + 1e-6), std::max(50.0 * pmax, 1.0)};
+      const Limits l = limits_at(d, d.lattice.cell_mm);
+      if (d.lattice.type == LatticeType::kGyroid) {
+        const double qmin = gyroid_table_pore_fractions().back(), qmax = gyroid_table_pore_fractions().front();
+        return {l.max_pore / qmax * (1.0 + 1e-9), l.min_pore / qmin * (1.0 - 1e-9)};
+      }
+      return {l.max_pore * (1.0 + 1e-6), std::max(50.0 * l.max_pore, 1.0)};
     }
     case ClosureVariable::kStrutRatio: return {1e-4, 0.999};
     case ClosureVariable::kLevel:
@@ -146,7 +157,8 @@ std::pair<double, double> topological_range(const Design& d) {
       double lo = 1e-6, hi = 100.0 * d.lattice.cell_mm;
       for (int it = 0; it < 80; ++it) {
         const double mid = 0.5 * (lo + hi);
-        if (limits_at(d, mid).max_pore < d.lattice.cell_mm) lo = mid;
+        const double qmax = d.lattice.type == LatticeType::kGyroid ? gyroid_table_pore_fractions().front() : 1.0;
+        if (limits_at(d, mid).max_pore < qmax * d.lattice.cell_mm) lo = mid;
         else hi = mid;
       }
       return {1e-6, lo * (1.0 - eps)};
@@ -236,7 +248,7 @@ ClosureResult close_model(const Design& design, const ClosureOptions& options, d
     const Limits l = limits_at(design, v);
     *pore_ok = l.min_pore >= pmin;
     *strut_ok = l.min_strut >= smin && l.min_strut > 0.0;
-    return *pore_ok && *strut_ok;
+    return *pore_ok && *strut_ok && l.valid;
   };
   const int n = options.bound_samples;
   int first = -1, last = -1;

@@ -71,6 +71,16 @@ TEST(SolidFraction, GyroidMatchesVoxelCounting) {
   }
 }
 
+TEST(SolidFraction, GyroidWithGradedLevelUsesTheInverseTable) {
+  // Strut grading: the level follows from pore / cell through the tabulated inscribed sphere.
+  for (double t : {-0.8, 0.156, 0.7}) {
+    const double a = 2.0, pore = a * pore_fraction(LatticeType::kGyroid, t);
+    EXPECT_NEAR(gyroid_level_from_pore_fraction(pore / a), t, 0.01);
+    const auto s = prepare(uniform_design(LatticeType::kGyroid, Grading::kStrut, pore, a, 0.0));
+    EXPECT_NEAR(counted_fraction(s, a, 60), tpms_solid_fraction(LatticeType::kGyroid, t), 6e-3) << "t = " << t;
+  }
+}
+
 TEST(SolidFraction, SchwarzPMatchesVoxelCounting) {
   for (double t : {-0.9, -0.5, 0.0, 0.17, 0.5, 0.9}) {
     // Strut grading: the level follows from the window width, cos(pi p / a) = t.
@@ -246,6 +256,11 @@ TEST(Validate, NamesTheKey) {
   EXPECT_EQ(validate(d).key, "envelope.inner_diameter_mm");
   d = Design{};
   d.lattice.type = LatticeType::kGyroid;
+  EXPECT_TRUE(validate(d).ok());  // graded level at a fixed cell
+  d.lattice.grading = Grading::kCell;
+  EXPECT_EQ(validate(d).key, "closure.variable");  // the cell size follows the profile
+  d.profile.family = ProfileFamily::kAxialRadial;
+  d.profile.axial = d.profile.radial = {Shape::kLinear, 1.0, 1.0, 2.0, {}, {}};
   EXPECT_EQ(validate(d).key, "lattice.grading");
   d = Design{};
   d.closure.variable = ClosureVariable::kLevel;

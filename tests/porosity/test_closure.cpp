@@ -158,6 +158,7 @@ const Case kCases[] = {
       {LatticeType::kGyroid, Grading::kCell, ClosureVariable::kLevel, ProfileFamily::kRadial},
       {LatticeType::kCubicSquare, Grading::kStrut, ClosureVariable::kPoreScale, ProfileFamily::kAxialRadial},
       {LatticeType::kSchwarzP, Grading::kStrut, ClosureVariable::kPoreEnd, ProfileFamily::kAxial},
+      {LatticeType::kGyroid, Grading::kStrut, ClosureVariable::kCellSize, ProfileFamily::kRadial},
 };
 }  // namespace
 
