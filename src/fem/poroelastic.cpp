@@ -265,8 +265,10 @@ void PoroelasticStepper::Impl::setup(const std::vector<std::vector<std::size_t>>
         t_stab[i][f] = harm(tau(e), tau(e2)) * h;
         continue;
       }
-      // Boundary face of the fluid domain: drained when its four nodes are.
-      bool all = true;
+      // Boundary face of the fluid domain: drained when it borders void (or the grid's edge) and its four
+      // nodes are drained; a face against an impermeable solid (strut, plate) never drains.
+      const bool into_void = !(c[d] >= 0 && c[d] < ext[d]) || !active[g.index(c[0], c[1], c[2])];
+      bool all = into_void;
       for (int a2 = 0; a2 < 8 && all; ++a2) {
         const int b[3] = {a2 & 1, (a2 >> 1) & 1, (a2 >> 2) & 1};
         if (b[d] != side) continue;
@@ -601,38 +603,18 @@ std::size_t PoroelasticStepper::num_unknowns() const { return impl_->nu + impl_-
 
 void PoroelasticStepper::fill_fields(PoroelasticSolution& out) const {
   const Impl& m = *impl_;
-  out.octahedral_shear_strain.assign(m.ne, 0.0f);
   out.fluid_velocity_mm_per_s.assign(m.ne, 0.0f);
   out.pore_pressure_MPa.assign(m.ne, 0.0f);
-  out.von_mises_MPa.assign(m.ne, 0.0f);
+  // Strain and von Mises at element centres: the elastic recovery of fields.hpp.
+  ElementFields ef = element_fields(m.prob.solid, m.u, m.opt.strain);
+  out.octahedral_shear_strain = std::move(ef.octahedral_shear_strain);
+  out.von_mises_MPa = std::move(ef.von_mises_MPa);
   const double h = m.h;
-  const bool engineering = m.opt.strain == PoroShearStrain::kEngineering;
   const bool seepage = m.opt.velocity == FluidVelocity::kSeepage;
 #pragma omp parallel for schedule(static)
   for (Index ei = 0; ei < Index(m.ne); ++ei) {
     const std::size_t e = std::size_t(ei);
     if (!m.active[e]) continue;
-    const auto n = m.element_nodes(e);
-    double gr[3][3] = {};  // gr[c][d] = du_c / dx_d at the centre
-    for (int a = 0; a < 8; ++a) {
-      const double dn[3] = {((a & 1) ? 0.25 : -0.25) / h, (((a >> 1) & 1) ? 0.25 : -0.25) / h,
-                            (((a >> 2) & 1) ? 0.25 : -0.25) / h};
-      for (int c = 0; c < 3; ++c)
-        for (int d = 0; d < 3; ++d) gr[c][d] += m.u[3 * n[a] + c] * dn[d];
-    }
-    const double exx = gr[0][0], eyy = gr[1][1], ezz = gr[2][2];
-    const double exy = 0.5 * (gr[0][1] + gr[1][0]), eyz = 0.5 * (gr[1][2] + gr[2][1]),
-                 ezx = 0.5 * (gr[2][0] + gr[0][2]);
-    const double sh = engineering ? 4.0 : 1.0;
-    const double q = (exx - eyy) * (exx - eyy) + (eyy - ezz) * (eyy - ezz) + (ezz - exx) * (ezz - exx) +
-                     6.0 * sh * (exy * exy + eyz * eyz + ezx * ezx);
-    out.octahedral_shear_strain[e] = float(2.0 / 3.0 * std::sqrt(q));
-    const double tr = exx + eyy + ezz, l = m.lam[e], mu2 = 2.0 * m.mu[e];
-    const double sxx = l * tr + mu2 * exx, syy = l * tr + mu2 * eyy, szz = l * tr + mu2 * ezz;
-    const double sxy = mu2 * exy, syz = mu2 * eyz, szx = mu2 * ezx;
-    out.von_mises_MPa[e] = float(std::sqrt(0.5 * ((sxx - syy) * (sxx - syy) + (syy - szz) * (syy - szz) +
-                                                  (szz - sxx) * (szz - sxx)) +
-                                           3.0 * (sxy * sxy + syz * syz + szx * szx)));
     const Index i = m.pidx[e];
     if (i < 0) continue;
     const std::size_t iu = std::size_t(i);

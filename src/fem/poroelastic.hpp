@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "fem/fields.hpp"
 #include "fem/problem.hpp"
 
 namespace fgs::fem {
@@ -39,12 +40,6 @@ namespace fgs::fem {
 enum class FluidVelocity {
   kDarcyFlux,  ///< q = -(k/mu) grad p [mm/s]
   kSeepage,    ///< q / porosity [mm/s] (porosity 0 reports 0)
-};
-
-/// Octahedral shear strain variant (per element, at the element centre).
-enum class PoroShearStrain {
-  kTensor,       ///< (2/3) sqrt((e1-e2)^2 + (e2-e3)^2 + (e3-e1)^2), principal tensor strains
-  kEngineering,  ///< the same formula fed with engineering shear strains gamma_ij = 2 eps_ij
 };
 
 /// Linear solver for each backward-Euler step.
@@ -65,7 +60,7 @@ struct PoroelasticOptions {
   double relative_tolerance = 1e-8;      ///< MINRES: preconditioned residual / preconditioned rhs
   int max_iterations = 2000;             ///< MINRES iterations per time step
   FluidVelocity velocity = FluidVelocity::kDarcyFlux;
-  PoroShearStrain strain = PoroShearStrain::kTensor;
+  ShearStrainDefinition strain = ShearStrainDefinition::kTensor;  ///< octahedral shear variant (fields.hpp)
   PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
   std::size_t direct_max_dofs = 60000;   ///< kAuto switches to MINRES above this many unknowns
   PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
@@ -84,7 +79,8 @@ struct PoroelasticSolution {
   std::vector<float> octahedral_shear_strain; ///< per element [-], 0 for void elements
   std::vector<float> fluid_velocity_mm_per_s; ///< per element, |Darcy flux| or |seepage velocity| [mm/s]
   std::vector<float> pore_pressure_MPa;       ///< per element [MPa]
-  std::vector<float> von_mises_MPa;           ///< per element, of the total (= effective) stress [MPa]
+  std::vector<float> von_mises_MPa;           ///< per element, of the effective stress D eps [MPa]
+                                              ///< (equal to the total stress's: p is hydrostatic)
   int iterations = 0;                         ///< MINRES iterations summed over the time steps (0: direct)
   double relative_residual = 0.0;             ///< worst over the steps (preconditioned norm for MINRES)
   double wall_s = 0.0;                        ///< wall time of the solve [s]

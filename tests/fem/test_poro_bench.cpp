@@ -166,7 +166,9 @@ namespace {
 TEST(PoroBench, DISABLED_StepIterations) {
   const double h = env_h();
   const char* it_env = std::getenv("FGS_PORO_BENCH_IT");
-  for (const Tissue& tissue : {kGranulation, kMatureBone}) {
+  std::vector<Tissue> tissues{kGranulation, kMatureBone};
+  if (std::getenv("FGS_PORO_BENCH_SOFT_ONLY")) tissues = {kGranulation};
+  for (const Tissue& tissue : tissues) {
     auto prob = defect_model(h, tissue);
     fem::PoroelasticOptions opt;
     opt.linear_solver = fem::PoroLinearSolver::kMinres;
@@ -202,5 +204,57 @@ TEST(PoroBench, DISABLED_Diagnose) {
   fem::PoroelasticStepper st(drained, opt);
   st.step(1.0, 1.0);
   std::printf("uncoupled MINRES: %d it, res %.2e\n", st.last_iterations(), st.last_relative_residual());
+}
+}  // namespace
+
+#include <algorithm>
+namespace {
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
+}
+
+/// How the fluid term of the stimulus S = gamma/0.0375 + v/0.003 in the soft callus depends on the ramp
+/// time and on drainage (direct solver; FGS_PORO_BENCH_H default 1.25 here).
+TEST(PoroBench, DISABLED_SoftCallusRegime) {
+  const char* hs = std::getenv("FGS_PORO_BENCH_H");
+  const double h = hs ? std::atof(hs) : 1.25;
+  // FGS_PORO_BENCH_SEALED=1 runs only the sealed case, FGS_PORO_BENCH_RAMP=<s> only that ramp time.
+  const char* sealed_env = std::getenv("FGS_PORO_BENCH_SEALED");
+  const char* ramp_env = std::getenv("FGS_PORO_BENCH_RAMP");
+  std::vector<double> ramps{0.1, 1.0, 10.0, 100.0, 1000.0};
+  if (ramp_env) ramps = {std::atof(ramp_env)};
+  for (int drained = sealed_env ? 0 : 1; drained >= 0; --drained) {
+    for (double ramp : ramps) {
+      auto prob = defect_model(h, kGranulation);
+      if (!drained) std::fill(prob.drained.begin(), prob.drained.end(), 0);
+      prob.ramp_time_s = ramp;
+      fem::PoroelasticOptions opt;
+      opt.linear_solver = fem::PoroLinearSolver::kDirect;
+      const auto sol = fem::solve_poroelastic(prob, opt);
+      ASSERT_EQ(sol.status, core::SolveStatus::kConverged);
+      std::vector<double> v, gam, share, checker;
+      const auto& g = prob.solid.grid;
+      for (int k = 1; k + 1 < g.nz; ++k)
+        for (int j = 1; j + 1 < g.ny; ++j)
+          for (int i = 1; i + 1 < g.nx; ++i) {
+            const auto e = g.index(i, j, k);
+            if (!(prob.solid.youngs_MPa[e] == float(kGranulation.E)) || g.center(i, j, k)[2] < 15.0 ||
+                g.center(i, j, k)[2] > 45.0)
+              continue;  // callus and scaffold pores only (marrow excluded)
+            const double ve = sol.fluid_velocity_mm_per_s[e], ge = sol.octahedral_shear_strain[e];
+            v.push_back(ve);
+            gam.push_back(ge);
+            const double fs = ve / 0.003, ms = ge / 0.0375;
+            share.push_back(fs + ms > 0 ? fs / (fs + ms) : 0.0);
+          }
+      std::printf("drained=%d ramp=%7.1f s: callus v p50 %.2e p95 %.2e max %.2e mm/s | gamma_oct p50 %.2e p95 %.2e |"
+                  " fluid share of S p50 %.3f p95 %.3f | %.1f s\n",
+                  drained, ramp, percentile(v, 0.5), percentile(v, 0.95), percentile(v, 1.0), percentile(gam, 0.5),
+                  percentile(gam, 0.95), percentile(share, 0.5), percentile(share, 0.95), sol.wall_s);
+      std::fflush(stdout);
+    }
+  }
 }
 }  // namespace

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <omp.h>
+
 #include "fem/poroelastic.hpp"
 
 namespace {
@@ -315,7 +317,7 @@ TEST(PoroelasticOptions, SeepageIsDarcyOverPorosity) {
 TEST(PoroelasticOptions, EngineeringShearIsLargerAndInvalidOptionsThrow) {
   auto prob = soft_in_stiff(6, 2.0);
   fem::PoroelasticOptions t, eng;
-  eng.strain = fem::PoroShearStrain::kEngineering;
+  eng.strain = fem::ShearStrainDefinition::kEngineering;
   const auto a = fem::solve_poroelastic(prob, t), b = fem::solve_poroelastic(prob, eng);
   bool larger = false;
   for (std::size_t e = 0; e < a.octahedral_shear_strain.size(); ++e) {
@@ -373,6 +375,23 @@ TEST(PoroelasticSolver, WarmStartReducesIterations) {
   ASSERT_EQ(warm.status, core::SolveStatus::kConverged);
   std::printf("[ measured ] iterations cold %d, warm %d\n", cold.iterations, warm.iterations);
   EXPECT_LT(warm.iterations, cold.iterations);
+}
+
+TEST(PoroelasticSolver, ResultIndependentOfThreadCount) {
+  auto prob = soft_in_stiff(6, 0.2);
+  fem::PoroelasticOptions it;
+  it.linear_solver = fem::PoroLinearSolver::kMinres;
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = fem::solve_poroelastic(prob, it);
+  omp_set_num_threads(2);
+  const auto two = fem::solve_poroelastic(prob, it);
+  omp_set_num_threads(before);
+  ASSERT_EQ(one.status, core::SolveStatus::kConverged);
+  EXPECT_EQ(one.iterations, two.iterations);
+  EXPECT_EQ(one.displacement_mm, two.displacement_mm);
+  EXPECT_EQ(one.pressure_MPa, two.pressure_MPa);
+  EXPECT_EQ(one.fluid_velocity_mm_per_s, two.fluid_velocity_mm_per_s);
 }
 
 }  // namespace
