@@ -71,7 +71,15 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
     evaluate::RegenerationOptions ro;
     ro.fidelity = fidelity;
     ro.elastic.threads = 1;  // candidates run concurrently; each solve on one thread
-    return evaluate::run_regeneration(c, ro).evaluation;
+    try {
+      return evaluate::run_regeneration(c, ro).evaluation;
+    } catch (const std::exception& error) {
+      // A solver that fails on one candidate makes that candidate infeasible (recorded with the
+      // reason, and cached like any other outcome); the search goes on.
+      e.feasible = false;
+      e.infeasible_reason = std::string("evaluation failed: ") + error.what();
+      return e;
+    }
   };
 
   // 3-5. Search, outputs.
