@@ -622,28 +622,41 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
           (options.pareto ? ", hypervolume " + format_value(result.hypervolume) : ""),
       true);
 
-  // Reference designs at the search fidelity (cached like candidates).
+  // Reference designs at the search fidelity and, with a final fidelity, there too (cached like
+  // candidates; evaluated concurrently).
   struct RefPoint {
     std::string label;
-    bool ok;
+    bool ok = false;
     std::vector<double> raw;
     std::string reason;
   };
-  std::vector<RefPoint> refs;
-  for (const auto& ref : study.references) {
+  auto reference_point = [&](const StudyReference& ref, const StudyFidelity& f) {
     const Candidate c = solve_candidate(ref.design, study.closure_panels);
-    const std::string key = candidate_key(c, study.fidelity, {});
+    const std::string key = candidate_key(c, f, {});
     search::Outcome out;
     if (auto hit = cache.find(key)) {
       out = *hit;
     } else {
-      out = evaluate_candidate(study, c, study.fidelity, evaluator);
+      out = evaluate_candidate(study, c, f, evaluator);
       cache.store(key, out);
     }
     RefPoint p{ref.label, out.ok, {}, out.reason};
     for (std::size_t i = 0; out.ok && i < out.objectives.size(); ++i)
       p.raw.push_back(raw_value(study, i, out.objectives[i]));
-    refs.push_back(p);
+    return p;
+  };
+  const std::size_t nref = study.references.size();
+  const bool refs_final = study.final_fidelity.has_value();
+  std::vector<RefPoint> refs(nref), refs_at_final(refs_final ? nref : 0);
+  {
+    const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    const int jobs = static_cast<int>(nref * (refs_final ? 2 : 1));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int j = 0; j < jobs; ++j) {
+      const std::size_t k = static_cast<std::size_t>(j) % nref;
+      if (static_cast<std::size_t>(j) < nref) refs[k] = reference_point(study.references[k], study.fidelity);
+      else refs_at_final[k] = reference_point(study.references[k], *study.final_fidelity);
+    }
   }
 
   // Multi-fidelity: the front again at the final fidelity.
@@ -735,12 +748,21 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
     summary["front"] = members;
   }
   nlohmann::json ref_json = nlohmann::json::array();
-  for (const auto& r : refs) {
+  for (std::size_t k = 0; k < refs.size(); ++k) {
+    const auto& r = refs[k];
     nlohmann::json j = {{"label", r.label}, {"feasible", r.ok}};
     if (r.ok)
       for (std::size_t i = 0; i < r.raw.size(); ++i) j[study.objectives[i]] = r.raw[i];
     else
       j["reason"] = r.reason;
+    if (refs_final) {
+      const auto& f = refs_at_final[k];
+      j["final_feasible"] = f.ok;
+      if (f.ok)
+        for (std::size_t i = 0; i < f.raw.size(); ++i) j["final_" + study.objectives[i]] = f.raw[i];
+      else
+        j["final_reason"] = f.reason;
+    }
     ref_json.push_back(j);
   }
   summary["reference_designs"] = ref_json;
@@ -771,9 +793,18 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
     }
     const Rgb palette[] = {{214, 39, 40}, {44, 160, 44}, {148, 103, 189},
                            {140, 86, 75}, {227, 119, 194}, {23, 190, 207}};
-    for (std::size_t k = 0; k < refs.size(); ++k)
-      if (refs[k].ok)
-        series.push_back({refs[k].label, {refs[k].raw[1]}, {refs[k].raw[0]}, palette[k % 6], true, false});
+    for (std::size_t k = 0; k < refs.size(); ++k) {
+      Series ref{refs[k].label, {}, {}, palette[k % 6], true, false};
+      if (refs[k].ok) {  // at the search fidelity ...
+        ref.x.push_back(refs[k].raw[1]);
+        ref.y.push_back(refs[k].raw[0]);
+      }
+      if (refs_final && refs_at_final[k].ok) {  // ... and at the final one
+        ref.x.push_back(refs_at_final[k].raw[1]);
+        ref.y.push_back(refs_at_final[k].raw[0]);
+      }
+      if (!ref.x.empty()) series.push_back(ref);
+    }
     PlotSpec spec;
     spec.title = study.name + ": " + study.objectives[0] + " against " + study.objectives[1];
     spec.x_label = objective_label(study, 1);
