@@ -74,8 +74,6 @@ void PoroelasticOptions::validate() const {
   require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "relative_tolerance",
           std::to_string(relative_tolerance), "must be in (0, 1)");
   require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
-  require(std::isfinite(pressure_stabilisation) && pressure_stabilisation >= 0.0, "pressure_stabilisation",
-          std::to_string(pressure_stabilisation), "must be finite and >= 0");
 }
 
 struct PoroelasticStepper::Impl {
@@ -98,9 +96,8 @@ struct PoroelasticStepper::Impl {
   std::vector<double> s_diag;      // V / M per pressure dof
   std::vector<std::array<Index, 6>> nb;        // neighbour pressure dofs (-x,+x,-y,+y,-z,+z), -1 none
   std::vector<std::array<double, 6>> t_flow;   // face transmissibility k_f h (interior faces)
-  std::vector<std::array<double, 6>> t_stab;   // stabilisation transmissibility
   std::vector<std::array<char, 6>> drained_face;
-  std::vector<double> tb_flow, tb_stab;        // drained-boundary sums (to p = 0)
+  std::vector<double> tb_flow;                 // drained-boundary sum (to p = 0)
   std::vector<double> d_schur;                 // alpha^2 V / (lambda + 2 mu)
 
   std::array<std::vector<std::size_t>, 8> colour;  // elements per colour (active only)
@@ -231,16 +228,12 @@ void PoroelasticStepper::Impl::setup(const std::vector<std::vector<std::size_t>>
   }
   np = pel.size();
   const double vol = h * h * h;
-  const double beta = opt.pressure_stabilisation;
   s_diag.assign(np, 0.0);
   d_schur.assign(np, 0.0);
   nb.assign(np, {-1, -1, -1, -1, -1, -1});
   t_flow.assign(np, {});
-  t_stab.assign(np, {});
   drained_face.assign(np, {});
   tb_flow.assign(np, 0.0);
-  tb_stab.assign(np, 0.0);
-  auto tau = [&](std::size_t e) { return beta * h * h / (lam[e] + 2.0 * mu[e]); };
   auto harm = [](double a, double b) { return (a > 0.0 && b > 0.0) ? 2.0 * a * b / (a + b) : 0.0; };
   for (std::size_t i = 0; i < np; ++i) {
     const std::size_t e = pel[i];
@@ -262,7 +255,6 @@ void PoroelasticStepper::Impl::setup(const std::vector<std::vector<std::size_t>>
         const std::size_t e2 = pel[std::size_t(j)];
         nb[i][f] = j;
         t_flow[i][f] = harm(ke, prob.permeability_mm4_per_Ns[e2]) * h;
-        t_stab[i][f] = harm(tau(e), tau(e2)) * h;
         continue;
       }
       // Boundary face of the fluid domain: drained when it borders void (or the grid's edge) and its four
@@ -277,7 +269,6 @@ void PoroelasticStepper::Impl::setup(const std::vector<std::vector<std::size_t>>
       if (all) {
         drained_face[i][f] = 1;
         tb_flow[i] += 2.0 * ke * h;
-        tb_stab[i] += 2.0 * tau(e) * h;
       }
     }
   }
@@ -324,8 +315,8 @@ void PoroelasticStepper::Impl::gtu(const std::vector<double>& ufull, std::vector
 }
 
 double PoroelasticStepper::Impl::a_diag(std::size_t i, double dt) const {
-  double d = s_diag[i] + tb_stab[i] + dt * tb_flow[i];
-  for (int f = 0; f < 6; ++f) d += t_stab[i][f] + dt * t_flow[i][f];
+  double d = s_diag[i] + dt * tb_flow[i];
+  for (int f = 0; f < 6; ++f) d += dt * t_flow[i][f];
   return d;
 }
 
@@ -336,7 +327,7 @@ void PoroelasticStepper::Impl::apply_a(const std::vector<double>& pv, std::vecto
     double s = a_diag(std::size_t(i), dt) * pv[std::size_t(i)];
     for (int f = 0; f < 6; ++f) {
       const Index j = nb[std::size_t(i)][f];
-      if (j >= 0) s -= (t_stab[std::size_t(i)][f] + dt * t_flow[std::size_t(i)][f]) * pv[std::size_t(j)];
+      if (j >= 0) s -= dt * t_flow[std::size_t(i)][f] * pv[std::size_t(j)];
     }
     out[std::size_t(i)] = s;
   }
@@ -406,7 +397,7 @@ void PoroelasticStepper::Impl::factor_direct(double dt) {
     for (int f = 0; f < 6; ++f) {
       const Index j = nb[i][f];
       if (j >= 0 && std::size_t(j) < i)
-        trip.emplace_back(int(nu + i), int(nu + std::size_t(j)), t_stab[i][f] + dt * t_flow[i][f]);
+        trip.emplace_back(int(nu + i), int(nu + std::size_t(j)), dt * t_flow[i][f]);
     }
   }
   Eigen::SparseMatrix<double> m(int(nu + np), int(nu + np));
@@ -446,7 +437,7 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
     trip.emplace_back(int(i), int(i), a_diag(i, dt) + d_schur[i]);
     for (int f = 0; f < 6; ++f) {
       const Index j = nb[i][f];
-      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -(t_stab[i][f] + dt * t_flow[i][f]));
+      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
     }
   }
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
@@ -549,19 +540,10 @@ core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, cons
   std::vector<double> b(n, 0.0), ffull(m.prob.solid.force_N);
   for (auto& f : ffull) f *= load_factor;
   m.restrict_add(ffull, b);
-  std::vector<double> gu, pold(m.np), spold;
+  std::vector<double> gu, pold(m.np);
   m.gtu(m.u, gu);
   for (std::size_t i = 0; i < m.np; ++i) pold[i] = m.p[m.pel[i]];
-  for (std::size_t i = 0; i < m.np; ++i) b[m.nu + i] = -(gu[i] + (m.s_diag[i] + m.tb_stab[i]) * pold[i]);
-  // Stabilisation couples neighbours in the increment term.
-  for (std::size_t i = 0; i < m.np; ++i) {
-    double s = 0.0;
-    for (int f = 0; f < 6; ++f) {
-      const Index j = m.nb[i][f];
-      if (j >= 0) s += m.t_stab[i][f] * (pold[i] - pold[std::size_t(j)]);
-    }
-    b[m.nu + i] -= s;
-  }
+  for (std::size_t i = 0; i < m.np; ++i) b[m.nu + i] = -(gu[i] + m.s_diag[i] * pold[i]);
   std::vector<double> x(n, 0.0);
   core::SolveStatus status;
   if (m.use_direct()) {

@@ -7,16 +7,17 @@
 /// no fluid neighbour) holds p = 0 half an element away. Why P0: the outputs the regeneration model needs
 /// are per element, the two-point flux is monotone (no negative pressures at a drained face), the pressure
 /// coupling is then exactly the volumetric term of the selectively reduced-integrated hex (no volumetric
-/// locking in the nearly undrained soft callus), and a jump stabilisation of the pressure increment
-/// (`pressure_stabilisation`) removes the checkerboard mode Q1–P0 allows in enclosed soft regions.
+/// locking in the nearly undrained soft callus). Q1–P0 is not uniformly inf-sup stable (a checkerboard
+/// pressure mode exists for fully enclosed incompressible regions); none was seen in the benchmarks, and a
+/// face-jump stabilisation tried here cost 6 % in the Terzaghi settlement, so none is applied.
 ///
 /// Equations (effective stress sigma = D eps - alpha p I):
 ///   momentum:  K u - G p = f(t)
-///   mass:      G^T (u - u_old) + S (p - p_old) + dt H p + Hs (p - p_old) = 0      (backward Euler)
+///   mass:      G^T (u - u_old) + S (p - p_old) + dt H p = 0      (backward Euler)
 /// with G_{dof,e} = alpha_e * integral over e of div(N_dof), S = diag(V_e / M_e), H the two-point flux
-/// matrix, Hs the stabilisation. The symmetric system [K, -G; -G^T, -(S + Hs + dt H)] is solved as a whole
+/// matrix. The symmetric system [K, -G; -G^T, -(S + dt H)] is solved as a whole
 /// (monolithic): by a sparse LDL^T factorisation for small models, or by MINRES with the block-diagonal
-/// preconditioner diag(K^-1 approx, (S + Hs + dt H + D)^-1 approx), D_e = alpha_e^2 V_e / (lambda_e + 2 mu_e),
+/// preconditioner diag(K^-1 approx, (S + dt H + D)^-1 approx), D_e = alpha_e^2 V_e / (lambda_e + 2 mu_e),
 /// for large ones. The loop-coupled alternative, fixed-stress splitting, contracts by about
 /// (alpha^2/K_dr) / (alpha^2/K_dr + 1/M) per sweep, which is 0.99996 for granulation tissue (K_dr 0.1 MPa,
 /// M 2300 MPa): it does not converge in the soft-callus regime, so it is not used.
@@ -64,9 +65,6 @@ struct PoroelasticOptions {
   PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
   std::size_t direct_max_dofs = 60000;   ///< kAuto switches to MINRES above this many unknowns
   PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
-  /// Jump stabilisation of the pressure increment: face coefficient beta h^2 / (lambda + 2 mu) [mm^4/N]
-  /// (harmonic mean over the two elements); 0 switches it off. Consistent: it vanishes as h -> 0.
-  double pressure_stabilisation = 0.0;
   /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
   void validate() const;
 };

@@ -120,7 +120,7 @@ TEST(PoroelasticTerzaghi, PressureProfileAndConsolidationMatchSeries) {
   std::printf("[ measured ] Terzaghi: max |p/p0 - series| %.4f, max relative error of U %.4f\n", worst_p, worst_u);
 }
 
-TEST(PoroelasticTerzaghi, DrainedFaceHoldsZeroPressure) {
+TEST(PoroelasticDrainage, DrainedFaceHoldsZeroPressure) {
   Terzaghi tz;
   fem::PoroelasticOptions opt;
   opt.linear_solver = fem::PoroLinearSolver::kDirect;
