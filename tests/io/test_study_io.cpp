@@ -173,3 +173,43 @@ TEST(StudyIo, SingleObjectiveSearchRespectsConstraint) {
   EXPECT_LE(40 + 25 * (a + b) * f * f, 150.0 * (1 + 1e-5));
   EXPECT_TRUE(fs::exists(out / "designs/best_00.toml"));
 }
+
+TEST(StudyIo, SameFrontWhateverTheThreadCountAndAfterAnInterruption) {
+  io::Study s = io::load_study((kStudies / "femur_axial_radial.toml").string());
+  s.references.clear();
+  s.final_fidelity.reset();
+  s.closure_panels = 16;
+  s.pareto.subproblems = 4;
+  s.pareto.anchor_search.max_evaluations = 6;
+  s.pareto.sweep_search.max_evaluations = 6;
+  const fs::path root = fs::path(FGS_BINARY_DIR) / "test-study-io" / "threads";
+  fs::remove_all(root);
+  auto run_with = [&](int threads, const std::string& name, long interrupt_after,
+                      std::atomic<long>& calls) {
+    io::StudyRunOptions o;
+    o.out_dir = root / name;
+    o.threads = threads;
+    return io::run_study(
+        s,
+        [&calls, interrupt_after](const geometry::Design& d, const evaluate::Fidelity& f) {
+          if (interrupt_after >= 0 && calls.load() >= interrupt_after)
+            throw std::runtime_error("interrupted");
+          return stand_in(d, f, &calls);
+        },
+        o);
+  };
+  std::atomic<long> one_calls{0}, two_calls{0};
+  run_with(1, "one", -1, one_calls);
+  run_with(2, "two", -1, two_calls);
+  EXPECT_EQ(io::read_file(root / "one" / "pareto.csv"), io::read_file(root / "two" / "pareto.csv"));
+
+  // Interrupted half-way: no run folder, the cache keeps what was evaluated, the rerun does the rest.
+  std::atomic<long> calls{0};
+  const long half = one_calls.load() / 2;
+  EXPECT_THROW(run_with(1, "interrupted", half, calls), std::runtime_error);
+  EXPECT_FALSE(fs::exists(root / "interrupted"));
+  calls = 0;
+  run_with(1, "interrupted", -1, calls);
+  EXPECT_EQ(calls.load(), one_calls.load() - half);
+  EXPECT_EQ(io::read_file(root / "interrupted" / "pareto.csv"), io::read_file(root / "one" / "pareto.csv"));
+}
