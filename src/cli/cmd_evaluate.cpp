@@ -32,6 +32,7 @@ struct EvaluateOptions {
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
+  std::string stimulus = "elastic";
 };
 EvaluateOptions e_opts;
 
@@ -80,7 +81,10 @@ int run_evaluate(const CommonOptions& common) {
   ro.fidelity.fe_element_mm = opt.element_mm;
   ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
   ro.elastic.threads = common.threads;
-  ro.poro.strain = opt.strain == "engineering" ? fem::PoroShearStrain::kEngineering : fem::PoroShearStrain::kTensor;
+  ro.poro.strain = opt.strain == "engineering" ? fem::ShearStrainDefinition::kEngineering
+                                               : fem::ShearStrainDefinition::kTensor;
+  ro.stimulus = opt.stimulus == "poroelastic" ? evaluate::StimulusModel::kPoroelastic
+                                              : evaluate::StimulusModel::kElasticDrained;
   ro.poro.velocity = opt.velocity == "seepage" ? fem::FluidVelocity::kSeepage : fem::FluidVelocity::kDarcyFlux;
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
@@ -169,7 +173,7 @@ int run_evaluate(const CommonOptions& common) {
   out["day0_scaffold_von_mises"] = {{"max_MPa", first.evaluation.peak_von_mises_MPa},
                                     {"p99_MPa", first.evaluation.p99_von_mises_MPa},
                                     {"p999_MPa", first.evaluation.p999_von_mises_MPa}};
-  out["options"] = {{"strain", opt.strain}, {"fluid_velocity", opt.velocity}};
+  out["options"] = {{"strain", opt.strain}, {"fluid_velocity", opt.velocity}, {"stimulus", opt.stimulus}};
   out["timing_s"] = {{"fe", first.fe_s}, {"abm", first.abm_s}, {"setup", first.setup_s},
                      {"total_per_replicate", first.evaluation.wall_time_s}};
   out["fe_solves"] = first.fe_solves;
@@ -195,6 +199,8 @@ const bool registered = register_command(
            ->check(CLI::IsMember({"tensor", "engineering"}))->capture_default_str();
        app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
            ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
+       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: elastic (drained, v = 0) or poroelastic")
+           ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
      },
      run_evaluate});
 

@@ -13,6 +13,7 @@
 #include "defect/materials.hpp"
 #include "defect/stress_report.hpp"
 #include "evaluate/stress_analysis.hpp"
+#include "fem/fields.hpp"
 #include "geometry/design.hpp"
 
 namespace fgs::evaluate {
@@ -212,23 +213,41 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     if (fe_update) {
       t0 = Clock::now();
       const auto avg = moving_average(history);
-      const fem::PoroelasticProblem problem =
-          defect::make_poroelastic_problem(model, k, avg, opt.ramp_time_s, opt.ramp_steps);
-      fem::PoroelasticSolution sol = solve_poroelastic(problem, opt.poro, have_last ? &last : nullptr);
-      if (sol.status != core::SolveStatus::kConverged)
-        throw std::runtime_error("poroelastic solve did not converge on day " + std::to_string(day) +
-                                 " (relative residual " + std::to_string(sol.relative_residual) + ")");
-      stimulus.resize(sol.octahedral_shear_strain.size());
+      std::vector<float> gamma, velocity;
+      std::vector<double> displacement;
+      fem::ElasticProblem solid;
+      if (opt.stimulus == StimulusModel::kPoroelastic) {
+        const fem::PoroelasticProblem problem =
+            defect::make_poroelastic_problem(model, k, avg, opt.ramp_time_s, opt.ramp_steps);
+        fem::PoroelasticSolution sol = solve_poroelastic(problem, opt.poro, have_last ? &last : nullptr);
+        if (sol.status != core::SolveStatus::kConverged)
+          throw std::runtime_error("poroelastic solve did not converge on day " + std::to_string(day) +
+                                   " (relative residual " + std::to_string(sol.relative_residual) + ")");
+        gamma = sol.octahedral_shear_strain;
+        velocity = sol.fluid_velocity_mm_per_s;
+        displacement = sol.displacement_mm;
+        solid = problem.solid;
+        last = std::move(sol);
+      } else {
+        solid = defect::make_elastic_problem(model, k, avg);
+        const auto sol = fem::ElasticSolver(solid, opt.elastic)
+                             .solve(have_last ? &last.displacement_mm : &day0.solution.displacement_mm);
+        if (sol.status != core::SolveStatus::kConverged)
+          throw std::runtime_error("elastic stimulus solve did not converge on day " + std::to_string(day));
+        gamma = fem::element_fields(solid, sol.displacement_mm, opt.poro.strain).octahedral_shear_strain;
+        velocity.assign(gamma.size(), 0.0f);
+        displacement = sol.displacement_mm;
+        last.displacement_mm = sol.displacement_mm;
+      }
+      stimulus.resize(gamma.size());
       double sum = 0, n = 0;
       for (std::size_t e = 0; e < stimulus.size(); ++e) {
-        stimulus[e] = float(abm::stimulus(sol.octahedral_shear_strain[e], sol.fluid_velocity_mm_per_s[e]));
+        stimulus[e] = float(abm::stimulus(gamma[e], velocity[e]));
         if (pore_fraction[e] > 0) sum += stimulus[e], n += 1;
       }
       mean_s = n > 0 ? sum / n : 0;
-      const auto vm = scaffold_von_mises(problem.solid, sol.displacement_mm, model.spec.materials.titanium,
-                                         scaffold_fraction);
-      update_report = defect::scaffold_stress_report(problem.solid.grid, vm, scaffold_fraction);
-      last = std::move(sol);
+      const auto vm = scaffold_von_mises(solid, displacement, model.spec.materials.titanium, scaffold_fraction);
+      update_report = defect::scaffold_stress_report(solid.grid, vm, scaffold_fraction);
       have_last = true;
       run.fe_solves++;
       run.fe_s += since(t0);

@@ -9,7 +9,10 @@ ScaffoldCase build_case(const geometry::Design& design, const defect::DefectSpec
   ScaffoldCase c;
   const auto invalid = geometry::validate(design);
   if (!invalid.ok()) throw core::InputError("design", invalid.key, "", invalid.rule);
-  c.closure = porosity::close(design);
+  // Close with the voxel check at the lattice spacing, so the placed scaffold meets the target.
+  porosity::ClosureOptions closure_options;
+  closure_options.voxel_mm = defect.mesh.lattice_mm;
+  c.closure = porosity::close(design, closure_options);
   if (c.closure.status != core::SolveStatus::kConverged) {
     c.infeasible_reason = c.closure.status == core::SolveStatus::kInfeasible
                               ? c.closure.infeasible_key + ": " + c.closure.infeasible_rule
