@@ -73,6 +73,8 @@ void require(bool ok, const std::string& key, const std::string& value, const st
 void PoroelasticOptions::validate() const {
   require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "relative_tolerance",
           std::to_string(relative_tolerance), "must be in (0, 1)");
+  require(preconditioner_max_poisson >= 0.0 && preconditioner_max_poisson < 0.5, "preconditioner_max_poisson",
+          std::to_string(preconditioner_max_poisson), "must be in [0, 0.5)");
   require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
 }
 
@@ -409,6 +411,22 @@ void PoroelasticStepper::Impl::factor_direct(double dt) {
 
 void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   const auto& uh = unit_hex();
+  const double cap = opt.preconditioner_max_poisson;
+  if (cap > 0.0 && pic_dt != dt) {
+    // Stiffened (towards undrained) moduli for the preconditioner; the Schur term follows them.
+    const double vol = h * h * h;
+    ElasticProblem stiff = prob.solid;
+    for (std::size_t i = 0; i < np; ++i) {
+      const std::size_t e = pel[i];
+      const double a = prob.biot_alpha[e];
+      const double lam_cap = 2.0 * cap / (1.0 - 2.0 * cap) * mu[e];
+      const double lam_new = std::max(lam[e], std::min(lam_cap, lam[e] + a * a * vol / a_diag(i, dt)));
+      stiff.youngs_MPa[e] = float(mu[e] * (3.0 * lam_new + 2.0 * mu[e]) / (lam_new + mu[e]));
+      stiff.poisson[e] = float(lam_new / (2.0 * (lam_new + mu[e])));
+      d_schur[i] = a * a * vol / (lam_new + 2.0 * mu[e]);
+    }
+    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) mg = std::make_unique<ElasticSolver>(stiff);
+  }
   if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !mg) {
     mg = std::make_unique<ElasticSolver>(prob.solid);
   }

@@ -22,6 +22,12 @@
 /// (alpha^2/K_dr) / (alpha^2/K_dr + 1/M) per sweep, which is 0.99996 for granulation tissue (K_dr 0.1 MPa,
 /// M 2300 MPa): it does not converge in the soft-callus regime, so it is not used.
 ///
+/// Known limitation (measured): in the soft-callus regime MINRES needs hundreds of iterations, because the
+/// local Schur term D_e overestimates the pressure Schur complement by up to (lambda + 2 mu)_soft / K for
+/// pressure modes confined by stiff struts (~1e-4). On a 0.25 M-unknown plated defect (granulation
+/// tissue) 300 iterations per step reach a relative residual of only 4e-4 .. 8e-5. Large solves therefore
+/// return kNotConverged at tight tolerances; a multilevel pressure Schur approximation is the next step.
+///
 /// Expected element data (filled by the defect / evaluate modules from the constituents):
 ///   Biot coefficient    alpha = 1 - K_drained / K_grain,            K_drained = E / (3 (1 - 2 nu))
 ///   storage             1/M   = n / K_fluid + (alpha - n) / K_grain, n = porosity
@@ -63,8 +69,14 @@ struct PoroelasticOptions {
   FluidVelocity velocity = FluidVelocity::kDarcyFlux;
   ShearStrainDefinition strain = ShearStrainDefinition::kTensor;  ///< octahedral shear variant (fields.hpp)
   PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
-  std::size_t direct_max_dofs = 60000;   ///< kAuto switches to MINRES above this many unknowns
+  std::size_t direct_max_dofs = 20000;   ///< kAuto switches to MINRES above this many unknowns
   PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
+  /// MINRES preconditioner only (iterations, not the solution): 0 uses the drained stiffness in the
+  /// displacement block; a value in (0, 0.5) stiffens fluid elements towards their undrained bulk modulus
+  /// lambda + alpha^2 V / A_ee, capped at this Poisson's ratio, with the pressure block's Schur term
+  /// alpha^2 V / (lambda' + 2 mu) following the stiffened lambda'.
+  /// Default 0.45: on the test problems it cut MINRES iterations by 1.3-2x against 0 (drained block).
+  double preconditioner_max_poisson = 0.45;
   /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
   void validate() const;
 };

@@ -174,6 +174,7 @@ TEST(PoroBench, DISABLED_StepIterations) {
     opt.linear_solver = fem::PoroLinearSolver::kMinres;
     opt.relative_tolerance = 1e-6;
     opt.max_iterations = it_env ? std::atoi(it_env) : 300;
+    if (const char* c = std::getenv("FGS_PORO_BENCH_NUCAP")) opt.preconditioner_max_poisson = std::atof(c);
     if (std::getenv("FGS_PORO_BENCH_JACOBI")) opt.mechanics = fem::PoroMechanicsPreconditioner::kJacobi;
     fem::PoroelasticStepper st(prob, opt);
     for (int s = 1; s <= 4; ++s) {
