@@ -259,3 +259,35 @@ TEST(PoroBench, DISABLED_SoftCallusRegime) {
   }
 }
 }  // namespace
+
+namespace {
+/// Field error of loose MINRES tolerances against the direct solution (FGS_PORO_BENCH_H default 2.0).
+TEST(PoroBench, DISABLED_LooseToleranceFieldError) {
+  const char* hs = std::getenv("FGS_PORO_BENCH_H");
+  const double h = hs ? std::atof(hs) : 2.0;
+  auto prob = defect_model(h, kGranulation);
+  fem::PoroelasticOptions d;
+  d.linear_solver = fem::PoroLinearSolver::kDirect;
+  const auto ref = fem::solve_poroelastic(prob, d);
+  auto rel = [&](const std::vector<float>& a, const std::vector<float>& b) {
+    double num = 0, den = 0;
+    for (std::size_t e = 0; e < a.size(); ++e)
+      if (prob.biot_alpha[e] > 0 && prob.solid.youngs_MPa[e] < 1.0f) {
+        num += (a[e] - b[e]) * double(a[e] - b[e]);
+        den += double(a[e]) * a[e];
+      }
+    return den > 0 ? std::sqrt(num / den) : 0.0;
+  };
+  std::printf("direct: %.2f s\n", ref.wall_s);
+  for (double tol : {1e-3, 1e-4, 1e-5, 1e-6}) {
+    fem::PoroelasticOptions o;
+    o.linear_solver = fem::PoroLinearSolver::kMinres;
+    o.relative_tolerance = tol;
+    o.max_iterations = 3000;
+    const auto s = fem::solve_poroelastic(prob, o);
+    std::printf("tol %.0e: %d it, %.2f s, soft-tissue L2 error gamma_oct %.2e, fluid velocity %.2e\n", tol,
+                s.iterations, s.wall_s, rel(ref.octahedral_shear_strain, s.octahedral_shear_strain),
+                rel(ref.fluid_velocity_mm_per_s, s.fluid_velocity_mm_per_s));
+  }
+}
+}  // namespace
