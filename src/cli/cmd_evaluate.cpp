@@ -112,14 +112,18 @@ int run_evaluate(const CommonOptions& common) {
   io::CsvWriter ts({"day", "replicate", "ingrowth_percent", "immature_percent", "msc", "fibroblast",
                     "chondrocyte", "immature_osteoblast", "mature_osteoblast", "pore_granulation",
                     "pore_fibrous", "pore_cartilage", "pore_immature_bone", "pore_mature_bone", "fe_update",
-                    "scaffold_peak_von_mises_MPa", "scaffold_p99_von_mises_MPa", "mean_stimulus_pores"});
+                    "scaffold_peak_von_mises_MPa", "scaffold_p99_von_mises_MPa", "mean_stimulus_pores", "pore_band_resorption",
+                    "pore_band_mature_bone", "pore_band_immature_bone", "pore_band_cartilage",
+                    "pore_band_fibrous"});
   for (std::size_t r = 0; r < runs.size(); ++r)
     for (const auto& d : runs[r].days)
       ts.add_row({std::int64_t(d.day), std::int64_t(r), d.ingrowth_percent, d.immature_percent,
                   std::int64_t(d.cells[1]), std::int64_t(d.cells[2]), std::int64_t(d.cells[3]),
                   std::int64_t(d.cells[4]), std::int64_t(d.cells[5]), d.scaffold_tissue[0],
                   d.scaffold_tissue[1], d.scaffold_tissue[2], d.scaffold_tissue[3], d.scaffold_tissue[4],
-                  std::int64_t(d.fe_update), d.peak_von_mises_MPa, d.p99_von_mises_MPa, d.mean_stimulus_pores});
+                  std::int64_t(d.fe_update), d.peak_von_mises_MPa, d.p99_von_mises_MPa, d.mean_stimulus_pores,
+                  d.pore_band_fractions[0], d.pore_band_fractions[1], d.pore_band_fractions[2],
+                  d.pore_band_fractions[3], d.pore_band_fractions[4]});
   run.write("timeseries.csv", ts.str());
 
   // Ingrowth curve (mean over replicates) and tissue maps of the first replicate.

@@ -210,6 +210,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     bool fe_update = day >= fid.first_fe_update_day && (day - fid.first_fe_update_day) % fid.fe_update_every_days == 0;
     defect::StressReport update_report;
     double mean_s = 0;
+    std::array<double, 5> bands{};
     if (fe_update) {
       t0 = Clock::now();
       const auto avg = moving_average(history);
@@ -241,11 +242,16 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       }
       stimulus.resize(gamma.size());
       double sum = 0, n = 0;
+      bands.fill(0.0);
       for (std::size_t e = 0; e < stimulus.size(); ++e) {
         stimulus[e] = float(abm::stimulus(gamma[e], velocity[e]));
-        if (pore_fraction[e] > 0) sum += stimulus[e], n += 1;
+        if (pore_fraction[e] > 0) {
+          sum += stimulus[e], n += 1;
+          bands[std::size_t(abm::phenotype_for(stimulus[e]))] += 1;
+        }
       }
       mean_s = n > 0 ? sum / n : 0;
+      for (double& b : bands) b = n > 0 ? b / n : 0;
       const auto vm = scaffold_von_mises(solid, displacement, model.spec.materials.titanium, scaffold_fraction);
       update_report = defect::scaffold_stress_report(solid.grid, vm, scaffold_fraction);
       have_last = true;
@@ -267,6 +273,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       run.days.back().peak_von_mises_MPa = update_report.max_MPa;
       run.days.back().p99_von_mises_MPa = update_report.p99_MPa;
       run.days.back().mean_stimulus_pores = mean_s;
+      run.days.back().pore_band_fractions = bands;
     }
     if (progress) {
       const double elapsed = since(t_start);

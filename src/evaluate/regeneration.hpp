@@ -64,6 +64,9 @@ struct DayRecord {
   bool fe_update = false;
   double peak_von_mises_MPa = 0, p99_von_mises_MPa = 0;  ///< scaffold, at FE updates (else 0)
   double mean_stimulus_pores = 0;          ///< mean S over elements with pore sites (FE updates)
+  /// Fraction of the elements with pore sites in each stimulus band (abm::Phenotype order:
+  /// resorption, mature bone, immature bone, cartilage, fibrous), at FE updates.
+  std::array<double, 5> pore_band_fractions{};
 };
 
 struct RegenerationRun {
