@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(cmake g++ make pkg-config libceres-dev libnlopt-cxx-dev libeigen3-dev libsuitesparse-dev
           libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libpng-dev libgtest-dev
-          libbenchmark-dev libopenblas0-pthread libopenblas-pthread-dev)
+          libbenchmark-dev libopenblas0-pthread libopenblas-pthread-dev time)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

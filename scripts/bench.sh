@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Build and run every benchmark; raw output goes to bench/results/latest.txt (one section per bench).
+#   scripts/bench.sh            generate, elastic FE (1.0 and 0.5 mm), ABM, search, 60-day evaluation
+#   scripts/bench.sh --full     also the 150-day evaluation of a paper design
+# Timings are only comparable within one run on one machine: each bench reports ratios against a
+# baseline measured in the same run (Jacobi-PCG for the FE solver, sampling for the search).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+full=0
+[ "${1:-}" = "--full" ] && full=1
+scripts/install_deps.sh
+scripts/build.sh
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
+mkdir -p bench/results
+out=bench/results/latest.txt
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+exe=build/src/cli/fgscaffold
+{
+  echo "# fgscaffold benchmarks, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores"
+  echo "## generate: close + voxelise each paper design at 0.1 mm"
+  build/bench/generate/bench_generate --threads 2 --repeat 3
+  echo "## elastic FE: multigrid vs Jacobi PCG, synthetic plated model"
+  build/bench/fem/bench_elastic --h 1.0,0.5 --threads 2
+  echo "## ABM: 60 days on the defect lattice (cells only, fixed stimulus)"
+  build/bench/abm/bench_abm_defect designs/axial_uniform.toml designs/defects/ovine_femur_30mm.toml 60 10
+  echo "## search: epsilon-constraint vs random / LHS at equal budget"
+  build/bench/search/bench_search
+  horizons="60"
+  [ $full = 1 ] && horizons="60 150"
+  for days in $horizons; do
+    echo "## evaluate axial_uniform, $days days (time split from evaluation.json; peak RSS from /usr/bin/time)"
+    /usr/bin/time -f "peak_rss_kB=%M wall_s=%e" "$exe" evaluate designs/axial_uniform.toml --days "$days" \
+      --quiet --out "$tmp/eval$days" 2>&1 | grep peak_rss || true
+    grep -A6 '"timing_s"' "$tmp/eval$days/evaluation.json" | tr -d ' \n'; echo
+  done
+} | tee "$out"
+echo "written $out"
