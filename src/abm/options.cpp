@@ -9,7 +9,7 @@ namespace fgs::abm {
 
 namespace {
 void require(bool ok, const char* key, double value, const char* rule) {
-  if (!ok) throw core::InputError("", std::string("abm.") + key, std::to_string(value), rule);
+  if (!ok) throw core::InputError("abm options", std::string("abm.") + key, std::to_string(value), rule);
 }
 void rate(double r, const char* key) {
   require(std::isfinite(r) && r >= 0.0 && r <= 1.0, key, r, "a daily rate in [0, 1]");

@@ -11,6 +11,7 @@
 
 #include "abm/rules.hpp"
 #include "cli/command.hpp"
+#include "cli/fe_resolution.hpp"
 #include "core/error.hpp"
 #include "evaluate/regeneration.hpp"
 #include "io/csv.hpp"
@@ -76,6 +77,7 @@ int run_evaluate(const CommonOptions& common) {
     throw core::InputError("", "--days", std::to_string(opt.days), "must be in [0, 2000]");
   if (opt.replicates < 1 || opt.replicates > 100)
     throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
+  fe_factor_for(spec, opt.element_mm);  // rejects a size the lattice cannot tile
   evaluate::RegenerationOptions ro;
   ro.fidelity.horizon_days = opt.days;
   ro.fidelity.fe_element_mm = opt.element_mm;

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "cli/command.hpp"
+#include "cli/fe_resolution.hpp"
 #include "cli/section_maps.hpp"
 #include "core/error.hpp"
 #include "evaluate/scaffold_case.hpp"
@@ -41,18 +42,6 @@ nlohmann::json report_json(const defect::StressReport& r) {
           {"peak_quadrant", r.quadrant},
           {"scaffold_elements", r.scaffold_elements},
           {"scaffold_volume_mm3", r.scaffold_volume_mm3}};
-}
-
-/// Resolve the FE factor from --element-mm (must be an integer multiple of the lattice spacing).
-int fe_factor_for(const defect::DefectSpec& spec, double element_mm) {
-  if (element_mm <= 0) return spec.mesh.fe_factor;
-  const double ratio = element_mm / spec.mesh.lattice_mm;
-  const int k = int(std::lround(ratio));
-  if (k < 1 || std::abs(ratio - k) > 1e-6 || spec.mesh.grid_multiple % k != 0)
-    throw core::InputError("", "--element-mm", io::format_number(element_mm),
-                           "must be lattice_mm times a divisor of mesh.grid_multiple (" +
-                               std::to_string(spec.mesh.grid_multiple) + ")");
-  return k;
 }
 
 int run_stress(const CommonOptions& common) {

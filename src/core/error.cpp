@@ -5,8 +5,8 @@ namespace fgs::core {
 namespace {
 std::string compose(const std::string& file, const std::string& key, const std::string& value,
                     const std::string& rule) {
-  std::string msg = file.empty() ? std::string("<input>") : file;
-  if (!key.empty()) msg += ": key '" + key + "'";
+  std::string msg = file.empty() ? std::string("command line") : file;
+  if (!key.empty()) msg += (file.empty() ? ": option '" : ": key '") + key + "'";
   if (!value.empty()) msg += " = " + value;
   msg += ": " + rule;
   return msg;
