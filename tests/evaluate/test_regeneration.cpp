@@ -1,0 +1,114 @@
+// A tiny coupled FE + cells run end to end: a Ø10 × 6 mm scaffold in a short plated defect, 1 mm FE
+// elements, a few days. Checks the day loop's bookkeeping, determinism and the stimulus path.
+#include <gtest/gtest.h>
+
+#include "defect/defect_spec.hpp"
+#include "evaluate/regeneration.hpp"
+#include "geometry/design.hpp"
+#include "io/defect_io.hpp"
+
+namespace {
+
+using namespace fgs;
+
+// The project's defect file (its materials and load sense), shrunk to a few millimetres.
+defect::DefectSpec tiny_defect() {
+  defect::DefectSpec s = io::load_defect(FGS_SOURCE_DIR "/designs/defects/ovine_femur_30mm.toml");
+  s.bone_outer_diameter_mm = 10.0;
+  s.bone_inner_diameter_mm = 6.0;
+  s.distal_segment_mm = 4.0;
+  s.proximal_segment_mm = 4.0;
+  s.defect_length_mm = 6.0;
+  s.scaffold_diameter_mm = 10.0;
+  s.scaffold_height_mm = 6.0;
+  s.callus_thickness_mm = 1.0;
+  s.callus_overlap_mm = 2.0;
+  s.plate.width_mm = 4.0;
+  s.plate.thickness_mm = 2.0;
+  s.plate.length_mm = 12.0;
+  s.plate.gap_mm = 0.5;
+  s.screws.count_per_segment = 1;
+  s.screws.diameter_mm = 1.5;
+  s.screws.positions_mm = {2.0};
+  s.load.axial_N = 300.0;
+  s.load.moment_Nmm = 1000.0;
+  s.mesh.fe_factor = 10;
+  return s;
+}
+
+geometry::Design tiny_design() {
+  geometry::Design d;
+  d.name = "tiny";
+  d.envelope.diameter_mm = 10.0;
+  d.envelope.height_mm = 6.0;
+  d.profile.family = geometry::ProfileFamily::kUniform;
+  d.profile.pore_mm = 1.0;
+  d.lattice.cell_mm = 2.0;
+  return d;
+}
+
+evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
+  evaluate::RegenerationOptions o;
+  o.fidelity.horizon_days = 9;
+  o.fidelity.fe_element_mm = 1.0;
+  o.fidelity.first_fe_update_day = 3;
+  o.fidelity.seed = seed;
+  o.snapshot_days = {0, 9};
+  return o;
+}
+
+const evaluate::ScaffoldCase& tiny_case() {
+  static const evaluate::ScaffoldCase c = evaluate::build_case(tiny_design(), tiny_defect());
+  return c;
+}
+
+}  // namespace
+
+TEST(Regeneration, TinyCoupledRunKeepsItsBooks) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible) << c.infeasible_reason;
+  EXPECT_NEAR(c.voxel_porosity, 0.45, 0.03);
+  const auto run = evaluate::run_regeneration(c, tiny_options(1));
+  const auto& ev = run.evaluation;
+  ASSERT_EQ(ev.ingrowth_percent.size(), 10u);
+  ASSERT_EQ(run.days.size(), 10u);
+  EXPECT_GT(ev.peak_von_mises_MPa, 0.0);
+  EXPECT_GE(ev.peak_von_mises_MPa, ev.p999_von_mises_MPa);
+  EXPECT_GE(ev.p999_von_mises_MPa, ev.p99_von_mises_MPa);
+  // FE updates on days 3, 6, 9 (first 3, every 3): one day-0 solve + three stimulus solves.
+  EXPECT_EQ(run.fe_solves, 3);
+  for (const auto& d : run.days) EXPECT_EQ(d.fe_update, d.day == 3 || d.day == 6 || d.day == 9) << d.day;
+  // Seeded MSCs exist from day 0 and multiply.
+  EXPECT_GT(run.days[0].cells[1], 0u);
+  EXPECT_GT(run.days[9].cells[1], run.days[0].cells[1]);
+  // Stimulus bands of the pore elements are fractions summing to 1 on update days.
+  double sum = 0;
+  for (double b : run.days[3].pore_band_fractions) sum += b;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  ASSERT_EQ(run.snapshots.size(), 2u);
+  EXPECT_EQ(run.snapshots[1].day, 9);
+  EXPECT_EQ(run.snapshots[1].codes.size(), std::size_t(run.snapshots[1].width) * run.snapshots[1].height);
+}
+
+TEST(Regeneration, SameSeedSameNumbersOtherSeedOtherCells) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  const auto a = evaluate::run_regeneration(c, tiny_options(7));
+  const auto b = evaluate::run_regeneration(c, tiny_options(7));
+  const auto other = evaluate::run_regeneration(c, tiny_options(8));
+  EXPECT_EQ(a.evaluation.ingrowth_percent, b.evaluation.ingrowth_percent);
+  for (std::size_t d = 0; d < a.days.size(); ++d) EXPECT_EQ(a.days[d].cells, b.days[d].cells);
+  EXPECT_EQ(a.snapshots[1].codes, b.snapshots[1].codes);
+  EXPECT_NE(a.snapshots[1].codes, other.snapshots[1].codes);
+}
+
+TEST(Regeneration, OptionsAreValidatedByName) {
+  auto o = tiny_options(1);
+  o.moving_average_days = 0;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("moving_average_days"), std::string::npos);
+  }
+}
