@@ -111,6 +111,12 @@ TEST(StudyIo, ParetoRunWritesOutputsAndResumesFromCache) {
   io::Study s = io::load_study((kStudies / "femur_axial_radial.toml").string());
   s.references.resize(2);  // keep the test short
   s.closure_panels = 16;
+  s.pareto.anchor_search.max_evaluations = 8;
+  s.pareto.sweep_search.max_evaluations = 8;
+  io::StudyFidelity full;  // multi-fidelity: the front again at 150 days
+  full.fidelity.horizon_days = 150;
+  full.fidelity.fe_element_mm = 0.5;
+  s.final_fidelity = full;
   std::atomic<long> calls{0};
   const io::DesignEvaluator evaluator = [&calls](const geometry::Design& d,
                                                  const evaluate::Fidelity& f) {
