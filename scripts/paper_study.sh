@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Regenerate the paper-reproduction and reduced-horizon study of results/paper/README.md.
+#
+#   scripts/paper_study.sh            # every run, then the tables and figures
+#   scripts/paper_study.sh tables     # only the tables and figures from existing run folders
+#
+# Binary: $FGS_BIN, else build/src/cli/fgscaffold (build it first: scripts/build.sh).
+# Run folders go to $STUDY_DIR (default results/paper-runs, not committed); a run whose result file
+# already exists is skipped, so an interrupted study resumes where it stopped. Runs are sequential
+# (each one uses every core). On 2 cores the whole study takes about 45-60 minutes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN="${FGS_BIN:-build/src/cli/fgscaffold}"
+S="${STUDY_DIR:-results/paper-runs}"
+OUT=results/paper
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
+PAPER=(axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2)
+HORIZON=(axial_mild_type2 axial_mild_type1 axial_monotone radial_mild_type1 round_uniform
+         axial_type2_linear radial_mild_type2 gyroid_uniform)
+mkdir -p "$S/stress" "$S/eval" "$S/gen" "$S/logs" "$OUT"
+
+design_file() { if [ -f "designs/$1.toml" ]; then echo "designs/$1.toml"; else echo "designs/horizon/$1.toml"; fi; }
+
+if [ "${1:-all}" != "tables" ]; then
+  [ -x "$BIN" ] || { echo "no fgscaffold binary at $BIN (set FGS_BIN or build first)" >&2; exit 1; }
+  # 1. Day-0 scaffold stress at 0.5 mm FE elements, then mesh convergence (1.0 and 0.4 mm).
+  for X in "${PAPER[@]}"; do
+    [ -f "$S/stress/$X/stress.json" ] ||
+      "$BIN" stress "designs/$X.toml" --element-mm 0.5 --no-vti --out "$S/stress/$X" > "$S/logs/stress_$X.log" 2>&1
+  done
+  for X in axial_uniform radial_type1; do
+    for H in 1.0 0.4; do
+      [ -f "$S/stress/${X}_h$H/stress.json" ] ||
+        "$BIN" stress "designs/$X.toml" --element-mm "$H" --no-vti --out "$S/stress/${X}_h$H" \
+          > "$S/logs/stress_${X}_h$H.log" 2>&1
+    done
+  done
+  # 2-3. 150-day regeneration (defaults: 1.0 mm FE elements, drained-elastic stimulus, seed 1) of the
+  # six paper designs and the extra horizon designs. The progress log (one line a day with the elapsed
+  # time of the day loop) is kept: the time per horizon is read from it.
+  for X in "${PAPER[@]}" "${HORIZON[@]}"; do
+    F=$(design_file "$X")
+    if [ "$F" != "designs/$X.toml" ] && [ ! -f "$S/gen/$X/summary.json" ]; then
+      "$BIN" generate "$F" --no-stl --no-vti --out "$S/gen/$X" > "$S/logs/gen_$X.log" 2>&1 ||
+        { echo "generate $X failed (see $S/logs/gen_$X.log); skipped" >&2; continue; }
+    fi
+    [ -f "$S/eval/$X/evaluation.json" ] ||
+      "$BIN" evaluate "$F" --days 150 --out "$S/eval/$X" > "$S/logs/eval_$X.log" 2>&1
+  done
+fi
+
+# Tables (markdown to stdout and CSV under results/paper/) and figures.
+T=scripts/horizon_table.py
+stress_dirs=()
+for X in "${PAPER[@]}"; do stress_dirs+=("$S/stress/$X"); done
+for X in axial_uniform radial_type1; do
+  for H in 1.0 0.4; do [ -f "$S/stress/${X}_h$H/stress.json" ] && stress_dirs+=("$S/stress/${X}_h$H"); done
+done
+python3 "$T" stress "${stress_dirs[@]}" --csv "$OUT/stress.csv"
+paper_dirs=(); for X in "${PAPER[@]}"; do paper_dirs+=("$S/eval/$X"); done
+python3 "$T" ingrowth "${paper_dirs[@]}" --csv "$OUT/ingrowth.csv"
+python3 "$T" bands "${paper_dirs[@]}" --csv "$OUT/stimulus_bands.csv"
+all_dirs=()
+for X in "${PAPER[@]}" "${HORIZON[@]}"; do [ -f "$S/eval/$X/evaluation.json" ] && all_dirs+=("$S/eval/$X"); done
+python3 "$T" horizon "${all_dirs[@]}" --logs "$S/logs" --csv "$OUT/horizon_ingrowth.csv" \
+  --rho-csv "$OUT/horizon_spearman.csv"
+for X in axial_type2 radial_type1; do
+  for D in 060 150; do cp "$S/eval/$X/tissue_xz_day$D.png" "$OUT/${X}_tissue_xz_day$D.png"; done
+done
+for X in "${PAPER[@]}"; do
+  cp "$S/eval/$X/ingrowth.png" "$OUT/${X}_ingrowth.png"
+  cp "$S/eval/$X/evaluation.json" "$OUT/${X}_evaluation.json"
+done
+for X in "${PAPER[@]}" "${HORIZON[@]}"; do
+  [ -f "$S/eval/$X/timeseries.csv" ] && cp "$S/eval/$X/timeseries.csv" "$OUT/${X}_timeseries.csv"
+done
+python3 "$T" curves "${paper_dirs[@]}" --svg "$OUT/ingrowth_paper_designs.svg"
+echo "tables and figures written under $OUT/"
