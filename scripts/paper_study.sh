@@ -15,8 +15,7 @@ S="${STUDY_DIR:-results/paper-runs}"
 OUT=results/paper
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 PAPER=(axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2)
-HORIZON=(axial_mild_type2 axial_mild_type1 axial_monotone radial_mild_type1 round_uniform
-         axial_type2_linear radial_mild_type2 gyroid_uniform)
+HORIZON=(axial_mild_type2 axial_monotone radial_mild_type1 axial_mild_type1 round_uniform)
 mkdir -p "$S/stress" "$S/eval" "$S/gen" "$S/logs" "$OUT"
 
 design_file() { if [ -f "designs/$1.toml" ]; then echo "designs/$1.toml"; else echo "designs/horizon/$1.toml"; fi; }
