@@ -140,6 +140,9 @@ def cmd_ingrowth(args):
         ts = read_timeseries(d)
         name = ev["design"]
         paper = PAPER_INGROWTH.get(name)
+        base = os.path.basename(d.rstrip("/"))
+        if base not in (name, "."):
+            name += f" ({base})"
         paper_s = " / ".join(fmt(p, 0) for p in paper) if paper else "radial: close to each other"
         rows.append([name] + [fmt(ts[day]["ingrowth_percent"]) if day in ts else "-" for day in days] +
                     [fmt(ts[150]["immature_percent"]) if 150 in ts else "-", paper_s])
@@ -166,7 +169,9 @@ def cmd_bands(args):
             if not sel:
                 continue
             mean = lambda k: sum(r[k] for r in sel) / len(sel)
-            rows.append([ev["design"], f"{a}-{b}"] + [fmt(100 * mean("pore_band_" + k)) for k in BANDS] +
+            base = os.path.basename(d.rstrip("/"))
+            label = ev["design"] + ("" if base in (ev["design"], ".") else f" ({base})")
+            rows.append([label, f"{a}-{b}"] + [fmt(100 * mean("pore_band_" + k)) for k in BANDS] +
                         [fmt(mean("mean_stimulus_pores"), 4)])
     print("band fractions in % of pore elements, mean over the FE updates in each window")
     print(md_table(header, rows))

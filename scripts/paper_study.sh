@@ -15,7 +15,7 @@ S="${STUDY_DIR:-results/paper-runs}"
 OUT=results/paper
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 PAPER=(axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2)
-HORIZON=(axial_mild_type2 axial_monotone radial_mild_type1 axial_mild_type1 round_uniform)
+HORIZON=(axial_mild_type2 axial_monotone radial_mild_type1 axial_mild_type1 round_uniform radial_mild_type2)
 mkdir -p "$S/stress" "$S/eval" "$S/gen" "$S/logs" "$OUT"
 
 design_file() { if [ -f "designs/$1.toml" ]; then echo "designs/$1.toml"; else echo "designs/horizon/$1.toml"; fi; }
@@ -46,6 +46,11 @@ if [ "${1:-all}" != "tables" ]; then
     [ -f "$S/eval/$X/evaluation.json" ] ||
       "$BIN" evaluate "$F" --days 150 --out "$S/eval/$X" > "$S/logs/eval_$X.log" 2>&1
   done
+  # Sensitivity: the public code's engineering shear strain in the octahedral strain (90 days).
+  mkdir -p "$S/sens"
+  [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] ||
+    "$BIN" evaluate designs/axial_uniform.toml --days 90 --strain engineering \
+      --out "$S/sens/axial_uniform_engineering" > "$S/logs/sens_axial_uniform_engineering.log" 2>&1
 fi
 
 # Tables (markdown to stdout and CSV under results/paper/) and figures.
@@ -73,5 +78,8 @@ done
 for X in "${PAPER[@]}" "${HORIZON[@]}"; do
   [ -f "$S/eval/$X/timeseries.csv" ] && cp "$S/eval/$X/timeseries.csv" "$OUT/${X}_timeseries.csv"
 done
+[ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] &&
+  python3 "$T" ingrowth "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" &&
+  python3 "$T" bands "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" --windows 6-30,31-60,61-90
 python3 "$T" curves "${paper_dirs[@]}" --svg "$OUT/ingrowth_paper_designs.svg"
 echo "tables and figures written under $OUT/"
