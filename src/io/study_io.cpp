@@ -593,6 +593,7 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
     summary["reference_point"] = {r.reference[0], r.reference[1]};
     summary["normalisation"] = {{"ideal", {r.normalisation.ideal[0], r.normalisation.ideal[1]}},
                                 {"nadir", {r.normalisation.nadir[0], r.normalisation.nadir[1]}},
+                                {"widened_to_archive", r.anchors_widened},
                                 {"note", "minimised form: maximised objectives are negated"}};
     summary["method"] = search::to_string(po.method);
     summary["subproblems"] = po.subproblems;

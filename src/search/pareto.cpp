@@ -321,6 +321,19 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
                           : result.anchors[1].message);
     return result;
   }
+  // The sweep ran on the anchors' normalisation. When the archive holds points beyond an anchor
+  // (an anchor stopped on its budget, or a noisy objective), the reported normalisation is widened
+  // to the archive's extremes, so normalised values of the front lie in [0, 1].
+  if (!result.archive.empty()) {
+    Normalisation& n = result.normalisation;
+    const auto& first = result.history[result.archive.front()].outcome.objectives;  // min f1
+    const auto& last = result.history[result.archive.back()].outcome.objectives;    // min f2
+    if (first[obj[0]] < n.ideal[0] || last[obj[1]] < n.ideal[1]) {
+      result.anchors_widened = true;
+      n.ideal = {std::min(n.ideal[0], first[obj[0]]), std::min(n.ideal[1], last[obj[1]])};
+      n.nadir = {std::max(n.nadir[0], last[obj[0]]), std::max(n.nadir[1], first[obj[1]])};
+    }
+  }
   result.hypervolume = normalised_hypervolume(result.history, result.archive, obj,
                                               result.normalisation, options.reference);
   std::vector<Point2> sweep_points;

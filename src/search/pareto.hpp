@@ -80,7 +80,9 @@ struct ParetoResult {
   core::SolveStatus status = core::SolveStatus::kInfeasible;  ///< infeasible: an anchor failed
   std::string message;
   std::array<SearchResult, 2> anchors;  ///< lexicographic optimum of f1 (then f2) and of f2 (then f1)
-  Normalisation normalisation;  ///< ideal from each anchor's first stage, nadir from the other anchor
+  Normalisation normalisation;  ///< ideal from each anchor's first stage, nadir from the other anchor,
+                                ///< widened to the archive's extremes if the archive beats an anchor
+  bool anchors_widened = false;  ///< the archive held points beyond an anchor (see normalisation)
   std::vector<SubproblemResult> sweep;  ///< in sub-problem order
   /// Every evaluation in a thread-count-independent order: anchor 1 (task -1), anchor 2 (task -2),
   /// then sub-problem k (task k) in k order.
