@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "io/font.hpp"
+#include "io/xml.hpp"
 
 namespace fgs::io {
 
@@ -117,19 +118,6 @@ bool clip(double& x0, double& y0, double& x1, double& y1, double xl, double xr, 
   return true;
 }
 
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string hex(Rgb c) {
   char buf[8];

@@ -7,26 +7,11 @@
 #include <stdexcept>
 
 #include "io/strict_toml.hpp"
+#include "io/xml.hpp"
 
 namespace fgs::io {
 
-namespace {
 static_assert(std::endian::native == std::endian::little, "encode_vti writes host byte order");
-
-std::string attr_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-}  // namespace
 
 std::string encode_vti(const core::Grid3& grid, const std::vector<VtiField>& cell_fields) {
   struct Block {
@@ -45,7 +30,7 @@ std::string encode_vti(const core::Grid3& grid, const std::vector<VtiField>& cel
       << format_number(grid.h) << ' ' << format_number(grid.h) << ' ' << format_number(grid.h) << "\">\n"
       << "    <Piece Extent=\"" << extent << "\">\n"
       << "      <CellData";
-  if (!cell_fields.empty()) xml << " Scalars=\"" << attr_escape(cell_fields.front().name) << "\"";
+  if (!cell_fields.empty()) xml << " Scalars=\"" << xml_escape(cell_fields.front().name) << "\"";
   xml << ">\n";
   std::uint64_t offset = 0;
   for (const VtiField& f : cell_fields) {
@@ -67,7 +52,7 @@ std::string encode_vti(const core::Grid3& grid, const std::vector<VtiField>& cel
       type = "Float32";
       b = {q->data(), std::uint64_t(q->size() * sizeof(float))};
     }
-    xml << "        <DataArray type=\"" << type << "\" Name=\"" << attr_escape(f.name)
+    xml << "        <DataArray type=\"" << type << "\" Name=\"" << xml_escape(f.name)
         << "\" NumberOfComponents=\"" << f.components << "\" format=\"appended\" offset=\"" << offset
         << "\"/>\n";
     offset += sizeof(std::uint64_t) + b.size;
