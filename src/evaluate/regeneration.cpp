@@ -135,7 +135,7 @@ void RegenerationOptions::validate() const {
 }
 
 RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOptions& opt,
-                                 const ProgressFn& progress) {
+                                 const ProgressFn& progress, const CheckpointHooks& checkpoints) {
   opt.validate();
   if (!c.feasible) throw std::invalid_argument("run_regeneration: infeasible case");
   const defect::DefectModel& model = c.model;
@@ -205,7 +205,34 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   const auto pore_fraction =
       defect::label_fraction(model.lattice, model.labels, k, std::uint8_t(core::Label::kPore));
 
-  for (int day = 1; day <= fid.horizon_days; ++day) {
+  int first_day = 1;
+  if (const RegenerationState* r = checkpoints.resume) {
+    if (r->day > fid.horizon_days)
+      throw std::invalid_argument("run_regeneration: checkpoint day beyond the horizon");
+    cells.restore_state(r->cells);
+    history.assign(r->history.begin(), r->history.end());
+    stimulus = r->stimulus;
+    last.displacement_mm = r->last_displacement_mm;
+    have_last = r->have_last;
+    const double setup_s = run.setup_s;
+    run = r->run;
+    run.setup_s += setup_s;
+    run.evaluation.horizon_days = fid.horizon_days;
+    first_day = r->day + 1;
+  }
+  auto save_checkpoint = [&](int day) {
+    RegenerationState st;
+    st.day = day;
+    st.cells = cells.save_state();
+    st.history.assign(history.begin(), history.end());
+    st.stimulus = stimulus;
+    st.last_displacement_mm = last.displacement_mm;
+    st.have_last = have_last;
+    st.run = run;
+    checkpoints.save(st);
+  };
+
+  for (int day = first_day; day <= fid.horizon_days; ++day) {
     // 1. FE update: moving-average properties -> poroelastic solve -> stimulus.
     bool fe_update = day >= fid.first_fe_update_day && (day - fid.first_fe_update_day) % fid.fe_update_every_days == 0;
     defect::StressReport update_report;
@@ -275,9 +302,12 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       run.days.back().mean_stimulus_pores = mean_s;
       run.days.back().pore_band_fractions = bands;
     }
+    if (checkpoints.save && checkpoints.every_days > 0 && day % checkpoints.every_days == 0 &&
+        day < fid.horizon_days)
+      save_checkpoint(day);
     if (progress) {
       const double elapsed = since(t_start);
-      const double left = elapsed / day * (fid.horizon_days - day);
+      const double left = elapsed / (day - first_day + 1) * (fid.horizon_days - day);
       std::ostringstream line;
       line.setf(std::ios::fixed);
       line.precision(1);
@@ -286,7 +316,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       progress(line.str());
     }
   }
-  ev.wall_time_s = since(t_start);
+  run.evaluation.wall_time_s = since(t_start);
   return run;
 }
 

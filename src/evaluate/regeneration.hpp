@@ -5,12 +5,14 @@
 /// cells act on S until the next update; their matrix changes the properties.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "abm/options.hpp"
 #include "evaluate/evaluation.hpp"
 #include "evaluate/evaluator.hpp"
+#include "defect/materials.hpp"
 #include "evaluate/scaffold_case.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/poroelastic.hpp"
@@ -78,8 +80,28 @@ struct RegenerationRun {
   std::size_t fe_unknowns = 0;
 };
 
+/// What the day loop carries from one day to the next: a checkpoint. Restoring it and running on gives
+/// the same numbers as an uninterrupted run (the cells' random streams depend on seed and day only).
+struct RegenerationState {
+  int day = 0;                                      ///< last completed day
+  std::vector<std::uint8_t> cells;                  ///< abm::RegenerationModel::save_state()
+  std::vector<defect::ElementProperties> history;   ///< moving-average window, oldest first
+  std::vector<float> stimulus;                      ///< per element (empty before the first update)
+  std::vector<double> last_displacement_mm;         ///< warm start of the next FE solve
+  bool have_last = false;
+  RegenerationRun run;                              ///< records up to `day`
+};
+
+/// Checkpointing of a run: `save` is called after every `every_days`-th day (0: never); `resume`, if
+/// given, continues from that state (its day must not exceed the horizon).
+struct CheckpointHooks {
+  int every_days = 0;
+  std::function<void(const RegenerationState&)> save;
+  const RegenerationState* resume = nullptr;
+};
+
 /// Run the coupled model on a built case. The case must be feasible.
 RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOptions& options,
-                                 const ProgressFn& progress = {});
+                                 const ProgressFn& progress = {}, const CheckpointHooks& checkpoints = {});
 
 }  // namespace fgs::evaluate

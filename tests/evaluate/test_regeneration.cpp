@@ -112,3 +112,27 @@ TEST(Regeneration, OptionsAreValidatedByName) {
     EXPECT_NE(std::string(e.what()).find("moving_average_days"), std::string::npos);
   }
 }
+
+TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  std::vector<evaluate::RegenerationState> saved;
+  evaluate::CheckpointHooks save;
+  save.every_days = 4;
+  save.save = [&](const evaluate::RegenerationState& s) { saved.push_back(s); };
+  const auto whole = evaluate::run_regeneration(c, tiny_options(3), {}, save);
+  ASSERT_EQ(saved.size(), 2u);  // days 4 and 8
+  EXPECT_EQ(saved[0].day, 4);
+  evaluate::CheckpointHooks resume;
+  resume.resume = &saved[0];
+  const auto resumed = evaluate::run_regeneration(c, tiny_options(3), {}, resume);
+  EXPECT_EQ(resumed.evaluation.ingrowth_percent, whole.evaluation.ingrowth_percent);
+  ASSERT_EQ(resumed.days.size(), whole.days.size());
+  for (std::size_t d = 0; d < whole.days.size(); ++d) {
+    EXPECT_EQ(resumed.days[d].cells, whole.days[d].cells) << d;
+    EXPECT_EQ(resumed.days[d].mean_stimulus_pores, whole.days[d].mean_stimulus_pores) << d;
+  }
+  ASSERT_EQ(resumed.snapshots.size(), 2u);
+  EXPECT_EQ(resumed.snapshots[1].codes, whole.snapshots[1].codes);
+  EXPECT_EQ(resumed.fe_solves, whole.fe_solves);
+}
