@@ -203,26 +203,38 @@ def cmd_horizon(args):
         xs = [x for x in xs if not math.isnan(x)]
         return sum(xs) / len(xs) if xs else float("nan")
 
-    rank_ref = average_ranks(values[ref])
+    # Time: the runs share a loaded machine, so their absolute wall times scatter; the fraction of a
+    # run's own 150-day day loop spent up to day h is the robust figure. Reduced-horizon cost =
+    # setup + day loop up to h (outputs excluded).
     header2 = ["horizon [days]", f"Spearman rho vs d{ref}", "same best design", "top-3 overlap",
-               "day-loop wall s (mean)", "+ setup s (mean)", "fraction of full run"]
+               "day loop up to h, s (median)", "fraction of the full day loop (median)",
+               "est. s at the median full run"]
     rows2 = []
     best_ref = max(range(len(names)), key=lambda i: values[ref][i])
     top3_ref = set(sorted(range(len(names)), key=lambda i: -values[ref][i])[:3])
-    full = mean_finite(times[ref]) + mean_finite(setups)
+
+    def median(xs):
+        xs = sorted(x for x in xs if not math.isnan(x))
+        if not xs:
+            return float("nan")
+        m = len(xs) // 2
+        return xs[m] if len(xs) % 2 else 0.5 * (xs[m - 1] + xs[m])
+
+    full_med = median([times[ref][i] + setups[i] for i in range(len(names))])
     for h in horizons:
         rho = spearman(values[h], values[ref])
         best = max(range(len(names)), key=lambda i: values[h][i])
         top3 = set(sorted(range(len(names)), key=lambda i: -values[h][i])[:3])
-        t = mean_finite(times[h])
+        frac = median([times[h][i] / times[ref][i] for i in range(len(names))])
         rows2.append([h, fmt(rho, 3), "yes" if best == best_ref else f"no ({names[best]})",
-                      f"{len(top3 & top3_ref)}/3", fmt(t), fmt(t + mean_finite(setups)),
-                      fmt((t + mean_finite(setups)) / full, 2) if full == full else "-"])
+                      f"{len(top3 & top3_ref)}/3", fmt(median(times[h])), fmt(frac, 2),
+                      fmt(median(setups) + frac * (full_med - median(setups)))])
     print()
     print(md_table(header2, rows2))
+    print(f"median setup (closure + lattice) {fmt(median(setups))} s; median full run (setup + 150-day loop) "
+          f"{fmt(full_med)} s")
     if args.rho_csv:
         write_csv(args.rho_csv, header2, rows2)
-    _ = rank_ref
 
 
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"]
