@@ -8,12 +8,16 @@
 // 6 evaluation.json, timeseries.csv, tissue maps at the snapshot days, ingrowth curve, manifest.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <sstream>
 
 #include "abm/rules.hpp"
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
 #include "core/error.hpp"
 #include "evaluate/regeneration.hpp"
+#include "io/checkpoint.hpp"
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
@@ -34,6 +38,8 @@ struct EvaluateOptions {
   std::string strain = "tensor";
   std::string velocity = "darcy";
   std::string stimulus = "elastic";
+  int checkpoint_every = 10;
+  bool fresh = false;
 };
 EvaluateOptions e_opts;
 
@@ -96,15 +102,36 @@ int run_evaluate(const CommonOptions& common) {
   const evaluate::ScaffoldCase c = evaluate::build_case(design, spec);
   if (!c.feasible) throw core::InputError(common.input, "", "", "design infeasible: " + c.infeasible_reason);
 
-  // 3–5. Day loop per replicate.
+  // 3–5. Day loop per replicate, checkpointed beside the run folder: an interrupted run started again
+  // with the same inputs resumes from its last checkpoint (the key covers everything but the horizon).
+  const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
+  std::ostringstream key_text;
+  key_text << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
+           << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
+  for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   for (int r = 0; r < opt.replicates; ++r) {
     ro.fidelity.seed = common.seed + std::uint64_t(r);
     const std::string tag = opt.replicates > 1 ? " [replicate " + std::to_string(r + 1) + "/" +
                                                      std::to_string(opt.replicates) + "]"
                                                : "";
+    const std::string key = io::stable_hash(key_text.str() + "seed=" + std::to_string(ro.fidelity.seed));
+    const std::filesystem::path file = checkpoint_dir / ("seed_" + std::to_string(ro.fidelity.seed) + ".bin");
+    std::optional<evaluate::RegenerationState> state;
+    if (!opt.fresh && std::filesystem::exists(file)) {
+      state = io::decode_checkpoint(io::read_file(file), key);
+      if (state && state->day > opt.days) state.reset();
+      if (state) progress(common, "evaluate " + design.name + tag + ": resuming from day " + std::to_string(state->day), true);
+    }
+    evaluate::CheckpointHooks hooks;
+    hooks.every_days = opt.checkpoint_every;
+    hooks.resume = state ? &*state : nullptr;
+    hooks.save = [&](const evaluate::RegenerationState& st) {
+      io::write_file_atomic(file, io::encode_checkpoint(st, key));
+    };
     runs.push_back(evaluate::run_regeneration(
-        c, ro, [&](const std::string& line) { progress(common, "evaluate " + design.name + tag + ": " + line); }));
+        c, ro, [&](const std::string& line) { progress(common, "evaluate " + design.name + tag + ": " + line); },
+        hooks));
   }
   progress(common, "evaluate " + design.name + ": done", true);
 
@@ -189,6 +216,8 @@ int run_evaluate(const CommonOptions& common) {
                                   {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
                                   {"seed", common.seed}, {"threads", common.threads}});
   run.commit();
+  std::error_code ec;
+  std::filesystem::remove_all(checkpoint_dir, ec);  // the finished run supersedes its checkpoints
   if (!common.quiet) std::printf("%s\n", run.final_dir().string().c_str());
   return 0;
 }
@@ -207,6 +236,9 @@ const bool registered = register_command(
            ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
        app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: elastic (drained, v = 0) or poroelastic")
            ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
+       app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
+           ->check(CLI::Range(0, 10000))->capture_default_str();
+       app.add_flag("--fresh", e_opts.fresh, "ignore an existing checkpoint and start from day 0");
      },
      run_evaluate});
 

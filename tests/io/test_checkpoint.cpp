@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include "io/checkpoint.hpp"
+
+using fgs::evaluate::RegenerationState;
+
+namespace {
+RegenerationState sample_state() {
+  RegenerationState s;
+  s.day = 12;
+  s.cells = {0, 1, 2, 3, 4, 5, 9, 9};
+  fgs::defect::ElementProperties p;
+  p.grid = fgs::core::Grid3{2, 1, 1, 1.0, {0, 0, 0}};
+  p.youngs_MPa = {0.2f, 104000.0f};
+  p.poisson = {0.167f, 0.3f};
+  p.permeability_mm4_per_Ns = {0.01f, 0.0f};
+  p.porosity = {0.8f, 0.0f};
+  p.biot_alpha = {1.0f, 0.0f};
+  p.storage_per_MPa = {4e-4f, 0.0f};
+  p.filled_fraction = {1.0f, 1.0f};
+  s.history = {p, p};
+  s.stimulus = {0.5f, 3.5f};
+  s.last_displacement_mm = {1e-3, -2e-3, 0.0};
+  s.have_last = true;
+  s.run.evaluation.ingrowth_percent = {0.0, 0.5, 1.25};
+  s.run.evaluation.immature_percent = {0.0, 0.0, 0.1};
+  s.run.evaluation.peak_von_mises_MPa = 123.5;
+  s.run.days.resize(3);
+  s.run.days[2].day = 2;
+  s.run.days[2].cells[1] = 77;
+  s.run.days[2].pore_band_fractions[1] = 0.25;
+  s.run.snapshots.push_back({0, 2, 1, {3, 4}});
+  s.run.fe_solves = 4;
+  return s;
+}
+}  // namespace
+
+TEST(Checkpoint, RoundTripsTheWholeState) {
+  const RegenerationState s = sample_state();
+  const auto back = fgs::io::decode_checkpoint(fgs::io::encode_checkpoint(s, "k1"), "k1");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->day, 12);
+  EXPECT_EQ(back->cells, s.cells);
+  ASSERT_EQ(back->history.size(), 2u);
+  EXPECT_EQ(back->history[1].youngs_MPa, s.history[1].youngs_MPa);
+  EXPECT_EQ(back->history[1].grid.nx, 2);
+  EXPECT_EQ(back->stimulus, s.stimulus);
+  EXPECT_EQ(back->last_displacement_mm, s.last_displacement_mm);
+  EXPECT_TRUE(back->have_last);
+  EXPECT_EQ(back->run.evaluation.ingrowth_percent, s.run.evaluation.ingrowth_percent);
+  EXPECT_EQ(back->run.evaluation.peak_von_mises_MPa, 123.5);
+  EXPECT_EQ(back->run.days[2].cells[1], 77u);
+  EXPECT_EQ(back->run.days[2].pore_band_fractions[1], 0.25);
+  ASSERT_EQ(back->run.snapshots.size(), 1u);
+  EXPECT_EQ(back->run.snapshots[0].codes, (std::vector<std::uint8_t>{3, 4}));
+  EXPECT_EQ(back->run.fe_solves, 4);
+}
+
+TEST(Checkpoint, OtherRunOrTruncatedFileIsIgnored) {
+  const std::string bytes = fgs::io::encode_checkpoint(sample_state(), "k1");
+  EXPECT_FALSE(fgs::io::decode_checkpoint(bytes, "k2"));
+  for (std::size_t cut : {std::size_t(0), std::size_t(5), bytes.size() / 2, bytes.size() - 1})
+    EXPECT_FALSE(fgs::io::decode_checkpoint(bytes.substr(0, cut), "k1")) << cut;
+  EXPECT_FALSE(fgs::io::decode_checkpoint(bytes + "x", "k1"));
+}
+
+TEST(Checkpoint, StableHashIsFnv1a) {
+  EXPECT_EQ(fgs::io::stable_hash(""), "cbf29ce484222325");
+  EXPECT_EQ(fgs::io::stable_hash("a"), "af63dc4c8601ec8c");
+}
