@@ -25,6 +25,7 @@
 #include "io/plot.hpp"
 #include "io/run_folder.hpp"
 #include "io/strict_toml.hpp"
+#include "io/vti.hpp"
 
 namespace fgs::cli {
 namespace {
@@ -39,6 +40,7 @@ struct EvaluateOptions {
   std::string velocity = "darcy";
   std::string stimulus = "elastic";
   int checkpoint_every = 10;
+  std::vector<int> vti_days;
   bool fresh = false;
 };
 EvaluateOptions e_opts;
@@ -72,6 +74,20 @@ double sd_of(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return std::sqrt(s / double(v.size() - 1));
+}
+
+/// The lattice around the defect (defect layers +- 5 mm) as a .vti: labels and cells per site.
+std::string lattice_window_vti(const defect::DefectModel& model, const std::vector<std::uint8_t>& cells) {
+  const core::Grid3& g = model.lattice;
+  const int margin = int(std::lround(5.0 / g.h));
+  const int k0 = std::max(0, model.defect_k0 - margin), k1 = std::min(g.nz, model.defect_k1 + margin);
+  core::Grid3 w = g;
+  w.nz = k1 - k0;
+  w.origin[2] = g.origin[2] + k0 * g.h;
+  const std::size_t layer = std::size_t(g.nx) * g.ny;
+  std::vector<std::uint8_t> labels(model.labels.begin() + k0 * layer, model.labels.begin() + k1 * layer);
+  std::vector<std::uint8_t> window(cells.begin() + k0 * layer, cells.begin() + k1 * layer);
+  return io::encode_vti(w, {{"label", &labels, 1}, {"cell", &window, 1}});
 }
 
 int run_evaluate(const CommonOptions& common) {
@@ -110,6 +126,7 @@ int run_evaluate(const CommonOptions& common) {
            << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
+  std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
   for (int r = 0; r < opt.replicates; ++r) {
     ro.fidelity.seed = common.seed + std::uint64_t(r);
     const std::string tag = opt.replicates > 1 ? " [replicate " + std::to_string(r + 1) + "/" +
@@ -129,6 +146,12 @@ int run_evaluate(const CommonOptions& common) {
     hooks.save = [&](const evaluate::RegenerationState& st) {
       io::write_file_atomic(file, io::encode_checkpoint(st, key));
     };
+    if (r == 0) {
+      hooks.lattice_days = opt.vti_days;
+      hooks.lattice = [&](int day, const std::vector<std::uint8_t>& cells) {
+        lattice_vti.emplace_back(day, lattice_window_vti(c.model, cells));
+      };
+    }
     runs.push_back(evaluate::run_regeneration(
         c, ro, [&](const std::string& line) { progress(common, "evaluate " + design.name + tag + ": " + line); },
         hooks));
@@ -190,6 +213,12 @@ int run_evaluate(const CommonOptions& common) {
                                                     2)));
   }
 
+  for (const auto& [day, bytes] : lattice_vti) {
+    char name[64];
+    std::snprintf(name, sizeof name, "lattice_day%03d.vti", day);
+    run.write(name, bytes);
+  }
+
   nlohmann::json out;
   out["design"] = design.name;
   out["defect"] = spec.name;
@@ -238,6 +267,7 @@ const bool registered = register_command(
            ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
        app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
            ->check(CLI::Range(0, 10000))->capture_default_str();
+       app.add_option("--vti-days", e_opts.vti_days, "days whose lattice (labels, cells) is written as .vti");
        app.add_flag("--fresh", e_opts.fresh, "ignore an existing checkpoint and start from day 0");
      },
      run_evaluate});

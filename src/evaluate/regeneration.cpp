@@ -302,6 +302,9 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       run.days.back().mean_stimulus_pores = mean_s;
       run.days.back().pore_band_fractions = bands;
     }
+    if (checkpoints.lattice)
+      for (int d : checkpoints.lattice_days)
+        if (d == day) checkpoints.lattice(day, cells.cells());
     if (checkpoints.save && checkpoints.every_days > 0 && day % checkpoints.every_days == 0 &&
         day < fid.horizon_days)
       save_checkpoint(day);

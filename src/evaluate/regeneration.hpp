@@ -98,6 +98,9 @@ struct CheckpointHooks {
   int every_days = 0;
   std::function<void(const RegenerationState&)> save;
   const RegenerationState* resume = nullptr;
+  /// Days whose whole lattice is handed to `lattice` (cells per site, abm::Cell values) after the day.
+  std::vector<int> lattice_days;
+  std::function<void(int day, const std::vector<std::uint8_t>& cells)> lattice;
 };
 
 /// Run the coupled model on a built case. The case must be feasible.
