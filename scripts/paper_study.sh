@@ -15,7 +15,8 @@ S="${STUDY_DIR:-results/paper-runs}"
 OUT=results/paper
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 PAPER=(axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2)
-HORIZON=(axial_mild_type2 axial_monotone radial_mild_type1 axial_mild_type1 round_uniform radial_mild_type2)
+HORIZON=(axial_mild_type2 axial_monotone radial_mild_type1 axial_mild_type1 round_uniform radial_mild_type2
+         axial_type2_linear uniform_small uniform_large gyroid_uniform)
 mkdir -p "$S/stress" "$S/eval" "$S/gen" "$S/logs" "$OUT"
 
 design_file() { if [ -f "designs/$1.toml" ]; then echo "designs/$1.toml"; else echo "designs/horizon/$1.toml"; fi; }
@@ -51,6 +52,10 @@ if [ "${1:-all}" != "tables" ]; then
   [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] ||
     "$BIN" evaluate designs/axial_uniform.toml --days 90 --strain engineering \
       --out "$S/sens/axial_uniform_engineering" > "$S/logs/sens_axial_uniform_engineering.log" 2>&1
+  # Sensitivity: one poroelastic stimulus solve (day 6) against the drained-elastic one.
+  [ -f "$S/sens/axial_type2_poroelastic_d6/evaluation.json" ] ||
+    "$BIN" evaluate designs/axial_type2.toml --days 6 --stimulus poroelastic \
+      --out "$S/sens/axial_type2_poroelastic_d6" > "$S/logs/sens_axial_type2_poroelastic_d6.log" 2>&1 || true
 fi
 
 # Tables (markdown to stdout and CSV under results/paper/) and figures.
@@ -66,7 +71,7 @@ python3 "$T" ingrowth "${paper_dirs[@]}" --csv "$OUT/ingrowth.csv"
 python3 "$T" bands "${paper_dirs[@]}" --csv "$OUT/stimulus_bands.csv"
 all_dirs=()
 for X in "${PAPER[@]}" "${HORIZON[@]}"; do [ -f "$S/eval/$X/evaluation.json" ] && all_dirs+=("$S/eval/$X"); done
-python3 "$T" horizon "${all_dirs[@]}" --logs "$S/logs" --csv "$OUT/horizon_ingrowth.csv" \
+python3 "$T" horizon "${all_dirs[@]}" --logs "$S/logs" --horizons 30,45,60,90,120,150 --csv "$OUT/horizon_ingrowth.csv" \
   --rho-csv "$OUT/horizon_spearman.csv"
 for X in axial_type2 radial_type1; do
   for D in 060 150; do cp "$S/eval/$X/tissue_xz_day$D.png" "$OUT/${X}_tissue_xz_day$D.png"; done
@@ -81,5 +86,7 @@ done
 [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] &&
   python3 "$T" ingrowth "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" &&
   python3 "$T" bands "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" --windows 6-30,31-60,61-90
+[ -f "$S/sens/axial_type2_poroelastic_d6/evaluation.json" ] &&
+  python3 "$T" bands "$S/eval/axial_type2" "$S/sens/axial_type2_poroelastic_d6" --windows 6-6
 python3 "$T" curves "${paper_dirs[@]}" --svg "$OUT/ingrowth_paper_designs.svg"
 echo "tables and figures written under $OUT/"
