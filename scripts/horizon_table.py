@@ -143,7 +143,7 @@ def cmd_ingrowth(args):
         base = os.path.basename(d.rstrip("/"))
         if base not in (name, "."):
             name += f" ({base})"
-        paper_s = " / ".join(fmt(p, 0) for p in paper) if paper else "radial: close to each other"
+        paper_s = ("3–4 / " + " / ".join(fmt(p, 0) for p in paper[1:])) if paper else "radial: close to each other"
         rows.append([name] + [fmt(ts[day]["ingrowth_percent"]) if day in ts else "-" for day in days] +
                     [fmt(ts[150]["immature_percent"]) if 150 in ts else "-", paper_s])
     print(md_table(header, rows))
