@@ -65,7 +65,7 @@ TEST(StudyIo, ProvidedStudiesLoad) {
   EXPECT_EQ(axial.objectives, (std::vector<std::string>{"ingrowth", "peak_von_mises"}));
   ASSERT_EQ(axial.constraints.size(), 1u);
   EXPECT_EQ(*axial.constraints[0].max, 100.0);
-  EXPECT_EQ(axial.fidelity.fidelity.horizon_days, 30);
+  EXPECT_EQ(axial.fidelity.fidelity.horizon_days, 60);
   ASSERT_TRUE(axial.final_fidelity);
   EXPECT_EQ(axial.final_fidelity->fidelity.horizon_days, 150);
   EXPECT_EQ(axial.base.profile.axial.shape, geometry::Shape::kPower);
@@ -98,7 +98,7 @@ TEST(StudyIo, ErrorsNameKeyAndRule) {
                 .find("design key"),
             std::string::npos);
   EXPECT_NE(error_of(axial_with("upper = 3.0", "upper = 0.1")).find("upper > lower"), std::string::npos);
-  EXPECT_NE(error_of(axial_with("horizon_days = 30", "horizon_days = 30\ncolour = 1")).find("colour"),
+  EXPECT_NE(error_of(axial_with("horizon_days = 60", "horizon_days = 60\ncolour = 1")).find("colour"),
             std::string::npos);
   EXPECT_NE(error_of(axial_with("algorithm = \"cobyla\"", "algorithm = \"simplex\"")).find("algorithm"),
             std::string::npos);
