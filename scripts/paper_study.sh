@@ -52,10 +52,10 @@ if [ "${1:-all}" != "tables" ]; then
   [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] ||
     "$BIN" evaluate designs/axial_uniform.toml --days 90 --strain engineering \
       --out "$S/sens/axial_uniform_engineering" > "$S/logs/sens_axial_uniform_engineering.log" 2>&1
-  # Sensitivity: one poroelastic stimulus solve (day 6) against the drained-elastic one.
-  [ -f "$S/sens/axial_type2_poroelastic_d6/evaluation.json" ] ||
-    "$BIN" evaluate designs/axial_type2.toml --days 6 --stimulus poroelastic \
-      --out "$S/sens/axial_type2_poroelastic_d6" > "$S/logs/sens_axial_type2_poroelastic_d6.log" 2>&1 || true
+  # Sensitivity: the poroelastic stimulus (with the fluid term) for 30 days (9 FE updates, ~8 min).
+  [ -f "$S/sens/axial_type2_poroelastic_d30/evaluation.json" ] ||
+    "$BIN" evaluate designs/axial_type2.toml --days 30 --stimulus poroelastic \
+      --out "$S/sens/axial_type2_poroelastic_d30" > "$S/logs/sens_axial_type2_poroelastic_d30.log" 2>&1 || true
 fi
 
 # Tables (markdown to stdout and CSV under results/paper/) and figures.
@@ -86,7 +86,11 @@ done
 [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] &&
   python3 "$T" ingrowth "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" &&
   python3 "$T" bands "$S/eval/axial_uniform" "$S/sens/axial_uniform_engineering" --windows 6-30,31-60,61-90
-[ -f "$S/sens/axial_type2_poroelastic_d6/evaluation.json" ] &&
-  python3 "$T" bands "$S/eval/axial_type2" "$S/sens/axial_type2_poroelastic_d6" --windows 6-6
+[ -f "$S/sens/axial_type2_poroelastic_d30/evaluation.json" ] &&
+  python3 "$T" ingrowth "$S/eval/axial_type2" "$S/sens/axial_type2_poroelastic_d30" &&
+  python3 "$T" bands "$S/eval/axial_type2" "$S/sens/axial_type2_poroelastic_d30" --windows 6-6,6-30
+for X in axial_uniform_engineering axial_type2_poroelastic_d30; do
+  [ -f "$S/sens/$X/timeseries.csv" ] && cp "$S/sens/$X/timeseries.csv" "$OUT/sens_${X}_timeseries.csv"
+done
 python3 "$T" curves "${paper_dirs[@]}" --svg "$OUT/ingrowth_paper_designs.svg"
 echo "tables and figures written under $OUT/"
