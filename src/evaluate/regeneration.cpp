@@ -53,19 +53,21 @@ void site_materials(const std::vector<std::uint8_t>& labels, const std::vector<s
   }
 }
 
+/// The per-element arrays of a property set, in one fixed order.
+template <class Props>
+auto property_arrays(Props& p) {
+  return std::array{&p.youngs_MPa, &p.poisson,    &p.permeability_mm4_per_Ns, &p.porosity,
+                    &p.biot_alpha, &p.storage_per_MPa, &p.filled_fraction};
+}
+
 /// Element-wise mean of the properties in `history` (matrix maturation).
 defect::ElementProperties moving_average(const std::deque<defect::ElementProperties>& history) {
   defect::ElementProperties avg = history.back();
   const float w = 1.0f / float(history.size());
-  auto fields = [](defect::ElementProperties& p) {
-    return std::array<std::vector<float>*, 7>{&p.youngs_MPa,  &p.poisson,         &p.permeability_mm4_per_Ns,
-                                              &p.porosity,    &p.biot_alpha,      &p.storage_per_MPa,
-                                              &p.filled_fraction};
-  };
-  auto out = fields(avg);
+  auto out = property_arrays(avg);
   for (auto* f : out) std::fill(f->begin(), f->end(), 0.0f);
   for (const auto& h : history) {
-    auto in = fields(const_cast<defect::ElementProperties&>(h));
+    const auto in = property_arrays(h);
     for (std::size_t a = 0; a < out.size(); ++a)
       for (std::size_t e = 0; e < out[a]->size(); ++e) (*out[a])[e] += w * (*in[a])[e];
   }
