@@ -1,21 +1,15 @@
 #include "defect/defect_spec.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 
 namespace fgs::defect {
 
 namespace {
-std::string str(double v) {
-  std::ostringstream o;
-  o.precision(12);
-  o << v;
-  return o.str();
-}
 [[noreturn]] void fail(const std::string& key, double value, const std::string& rule) {
-  throw core::InputError("defect", key, str(value), rule);
+  throw core::InputError("defect", key, core::format_number(value), rule);
 }
 void positive(const std::string& key, double v) {
   if (!(v > 0.0) || !std::isfinite(v)) fail(key, v, "must be > 0");

@@ -1,6 +1,7 @@
 #pragma once
 /// Element properties from lattice sites by the rule of mixtures: each FE element holds k^3 sites of the
 /// 0.1 mm lattice, and its properties are block averages of the sites' material properties.
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -22,6 +23,14 @@ struct ElementProperties {
   std::vector<float> storage_per_MPa;          ///< mean of the sites' 1/M over the non-void sites
   std::vector<float> filled_fraction;          ///< non-void sites / k^3
 };
+
+/// The seven per-element arrays of `p` in one fixed order, as pointers (const when `p` is const): one
+/// list for the code that averages, compares or serialises property sets field by field.
+template <class Props>
+auto property_arrays(Props& p) {
+  return std::array{&p.youngs_MPa, &p.poisson,    &p.permeability_mm4_per_Ns, &p.porosity,
+                    &p.biot_alpha, &p.storage_per_MPa, &p.filled_fraction};
+}
 
 /// Biot coefficient of a site: alpha = 1 - K_drained / K_grain with K_drained = E / (3 (1 - 2 nu)),
 /// clamped to [0, 1] (cortical bone of Table 1 has K_drained > K_grain, i.e. alpha = 0). 0 for a

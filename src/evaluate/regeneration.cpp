@@ -9,6 +9,7 @@
 #include "abm/regeneration_model.hpp"
 #include "abm/rules.hpp"
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "defect/fe_problem.hpp"
 #include "defect/materials.hpp"
 #include "defect/stress_report.hpp"
@@ -53,21 +54,14 @@ void site_materials(const std::vector<std::uint8_t>& labels, const std::vector<s
   }
 }
 
-/// The per-element arrays of a property set, in one fixed order.
-template <class Props>
-auto property_arrays(Props& p) {
-  return std::array{&p.youngs_MPa, &p.poisson,    &p.permeability_mm4_per_Ns, &p.porosity,
-                    &p.biot_alpha, &p.storage_per_MPa, &p.filled_fraction};
-}
-
 /// Element-wise mean of the properties in `history` (matrix maturation).
 defect::ElementProperties moving_average(const std::deque<defect::ElementProperties>& history) {
   defect::ElementProperties avg = history.back();
   const float w = 1.0f / float(history.size());
-  auto out = property_arrays(avg);
+  auto out = defect::property_arrays(avg);
   for (auto* f : out) std::fill(f->begin(), f->end(), 0.0f);
   for (const auto& h : history) {
-    const auto in = property_arrays(h);
+    const auto in = defect::property_arrays(h);
     for (std::size_t a = 0; a < out.size(); ++a)
       for (std::size_t e = 0; e < out[a]->size(); ++e) (*out[a])[e] += w * (*in[a])[e];
   }
@@ -120,9 +114,7 @@ TissueSnapshot snapshot(const defect::DefectModel& model, const abm::Regeneratio
 
 void RegenerationOptions::validate() const {
   auto bad = [](const std::string& key, double v, const std::string& rule) {
-    std::ostringstream o;
-    o << v;
-    throw core::InputError("evaluation options", key, o.str(), rule);
+    throw core::InputError("evaluation options", key, core::format_number(v), rule);
   };
   if (fidelity.horizon_days < 0 || fidelity.horizon_days > 2000) bad("horizon_days", fidelity.horizon_days, "must be in [0, 2000]");
   if (!(fidelity.lattice_mm > 0)) bad("lattice_mm", fidelity.lattice_mm, "must be > 0");

@@ -1,18 +1,14 @@
 #include "geometry/design.hpp"
 
 #include <cmath>
-#include <sstream>
+
+#include "core/format.hpp"
 
 namespace fgs::geometry {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v;
-  return out.str();
-}
+using core::format_number;
 
 ValidationError check_profile1d(const Profile1D& p, const std::string& key, bool pores) {
   const std::string unit = pores ? "_mm" : "";
@@ -23,17 +19,17 @@ ValidationError check_profile1d(const Profile1D& p, const std::string& key, bool
       return {key + (pores ? ".pore_mm" : ".factor"), std::to_string(p.values.size()) + " values",
               "must have as many values as s (" + std::to_string(p.s.size()) + ")"};
     if (p.s.front() != 0.0 || p.s.back() != 1.0)
-      return {key + ".s", num(p.s.front()) + " .. " + num(p.s.back()), "must start at 0 and end at 1"};
+      return {key + ".s", format_number(p.s.front()) + " .. " + format_number(p.s.back()), "must start at 0 and end at 1"};
     for (std::size_t i = 1; i < p.s.size(); ++i)
-      if (!(p.s[i] > p.s[i - 1])) return {key + ".s", num(p.s[i]), "must be strictly increasing"};
+      if (!(p.s[i] > p.s[i - 1])) return {key + ".s", format_number(p.s[i]), "must be strictly increasing"};
     for (double v : p.values)
-      if (!(v > 0.0) || !std::isfinite(v)) return {key + (pores ? ".pore_mm" : ".factor"), num(v), "must be > 0"};
+      if (!(v > 0.0) || !std::isfinite(v)) return {key + (pores ? ".pore_mm" : ".factor"), format_number(v), "must be > 0"};
     return {};
   }
-  if (!(p.start > 0.0) || !std::isfinite(p.start)) return {key + "." + what + "start" + unit, num(p.start), "must be > 0"};
-  if (!(p.end > 0.0) || !std::isfinite(p.end)) return {key + "." + what + "end" + unit, num(p.end), "must be > 0"};
+  if (!(p.start > 0.0) || !std::isfinite(p.start)) return {key + "." + what + "start" + unit, format_number(p.start), "must be > 0"};
+  if (!(p.end > 0.0) || !std::isfinite(p.end)) return {key + "." + what + "end" + unit, format_number(p.end), "must be > 0"};
   if (p.shape == Shape::kPower && !(p.exponent > 0.0 && p.exponent <= 20.0))
-    return {key + ".exponent", num(p.exponent), "must be in (0, 20]"};
+    return {key + ".exponent", format_number(p.exponent), "must be in (0, 20]"};
   return {};
 }
 
@@ -42,19 +38,19 @@ ValidationError check_profile1d(const Profile1D& p, const std::string& key, bool
 ValidationError validate(const Design& d) {
   const auto& e = d.envelope;
   if (!(e.diameter_mm > 0.0 && e.diameter_mm <= 1000.0))
-    return {"envelope.diameter_mm", num(e.diameter_mm), "must be in (0, 1000]"};
+    return {"envelope.diameter_mm", format_number(e.diameter_mm), "must be in (0, 1000]"};
   if (!(e.height_mm > 0.0 && e.height_mm <= 1000.0))
-    return {"envelope.height_mm", num(e.height_mm), "must be in (0, 1000]"};
+    return {"envelope.height_mm", format_number(e.height_mm), "must be in (0, 1000]"};
   if (!(e.inner_diameter_mm >= 0.0 && e.inner_diameter_mm < e.diameter_mm))
-    return {"envelope.inner_diameter_mm", num(e.inner_diameter_mm),
-            "must be in [0, diameter_mm = " + num(e.diameter_mm) + ")"};
+    return {"envelope.inner_diameter_mm", format_number(e.inner_diameter_mm),
+            "must be in [0, diameter_mm = " + format_number(e.diameter_mm) + ")"};
 
   const auto& p = d.profile;
-  if (!(p.scale > 0.0 && p.scale <= 100.0)) return {"profile.scale", num(p.scale), "must be in (0, 100]"};
+  if (!(p.scale > 0.0 && p.scale <= 100.0)) return {"profile.scale", format_number(p.scale), "must be in (0, 100]"};
   const bool axial = p.family == ProfileFamily::kAxial || p.family == ProfileFamily::kAxialRadial;
   const bool radial = p.family == ProfileFamily::kRadial || p.family == ProfileFamily::kAxialRadial;
   if (p.family == ProfileFamily::kUniform && !(p.pore_mm > 0.0 && p.pore_mm <= 100.0))
-    return {"profile.pore_mm", num(p.pore_mm), "must be in (0, 100]"};
+    return {"profile.pore_mm", format_number(p.pore_mm), "must be in (0, 100]"};
   if (axial) {
     if (auto v = check_profile1d(p.axial, "profile.axial", true); !v.ok()) return v;
   }
@@ -66,30 +62,30 @@ ValidationError validate(const Design& d) {
   const auto& l = d.lattice;
   const bool cubic = l.type == LatticeType::kCubicSquare || l.type == LatticeType::kCubicRound;
   if (l.grading == Grading::kStrut) {
-    if (!(l.cell_mm > 0.0 && l.cell_mm <= 100.0)) return {"lattice.cell_mm", num(l.cell_mm), "must be in (0, 100]"};
+    if (!(l.cell_mm > 0.0 && l.cell_mm <= 100.0)) return {"lattice.cell_mm", format_number(l.cell_mm), "must be in (0, 100]"};
   } else {
     if (p.family == ProfileFamily::kAxialRadial)
       return {"lattice.grading", "\"cell\"",
               "graded cell size supports the uniform, axial and radial families (use \"strut\")"};
     if (cubic && !(l.strut_ratio > 0.0 && l.strut_ratio < 1.0))
-      return {"lattice.strut_ratio", num(l.strut_ratio), "must be in (0, 1)"};
+      return {"lattice.strut_ratio", format_number(l.strut_ratio), "must be in (0, 1)"};
     if (l.type == LatticeType::kGyroid && !(l.level > -1.2 && l.level < 1.2))
-      return {"lattice.level", num(l.level), "must be in (-1.2, 1.2) for the gyroid"};
+      return {"lattice.level", format_number(l.level), "must be in (-1.2, 1.2) for the gyroid"};
     if (l.type == LatticeType::kSchwarzP && !(l.level > -1.0 && l.level < 1.0))
-      return {"lattice.level", num(l.level), "must be in (-1, 1) for Schwarz-P (bicontinuous)"};
+      return {"lattice.level", format_number(l.level), "must be in (-1, 1) for Schwarz-P (bicontinuous)"};
   }
 
   const auto& c = d.closure;
   if (!(c.target_porosity > 0.0 && c.target_porosity < 1.0))
-    return {"closure.target_porosity", num(c.target_porosity), "must be in (0, 1)"};
+    return {"closure.target_porosity", format_number(c.target_porosity), "must be in (0, 1)"};
   if (!(c.min_pore_mm >= 0.0 && c.min_pore_mm <= 100.0))
-    return {"closure.min_pore_mm", num(c.min_pore_mm), "must be in [0, 100]"};
+    return {"closure.min_pore_mm", format_number(c.min_pore_mm), "must be in [0, 100]"};
   if (!(c.min_strut_mm >= 0.0 && c.min_strut_mm <= 100.0))
-    return {"closure.min_strut_mm", num(c.min_strut_mm), "must be in [0, 100]"};
+    return {"closure.min_strut_mm", format_number(c.min_strut_mm), "must be in [0, 100]"};
   if (!(std::abs(c.model_offset) <= 0.05))
-    return {"closure.model_offset", num(c.model_offset), "must be in [-0.05, 0.05]"};
+    return {"closure.model_offset", format_number(c.model_offset), "must be in [-0.05, 0.05]"};
   if (!(c.target_porosity + c.model_offset > 0.0 && c.target_porosity + c.model_offset < 1.0))
-    return {"closure.model_offset", num(c.model_offset), "target_porosity + model_offset must be in (0, 1)"};
+    return {"closure.model_offset", format_number(c.model_offset), "target_porosity + model_offset must be in (0, 1)"};
   const std::string var = std::string("\"") + to_string(c.variable) + "\"";
   switch (c.variable) {
     case ClosureVariable::kCellSize:

@@ -71,16 +71,12 @@ class Reader {
 
 void put_props(Writer& w, const defect::ElementProperties& p) {
   w.pod(p.grid);
-  for (const auto* f : {&p.youngs_MPa, &p.poisson, &p.permeability_mm4_per_Ns, &p.porosity, &p.biot_alpha,
-                        &p.storage_per_MPa, &p.filled_fraction})
-    w.vec(*f);
+  for (const auto* f : defect::property_arrays(p)) w.vec(*f);
 }
 defect::ElementProperties get_props(Reader& r) {
   defect::ElementProperties p;
   p.grid = r.pod<core::Grid3>();
-  for (auto* f : {&p.youngs_MPa, &p.poisson, &p.permeability_mm4_per_Ns, &p.porosity, &p.biot_alpha,
-                  &p.storage_per_MPa, &p.filled_fraction})
-    *f = r.vec<float>();
+  for (auto* f : defect::property_arrays(p)) *f = r.vec<float>();
   return p;
 }
 

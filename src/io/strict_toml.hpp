@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "core/format.hpp"
+
 namespace toml {
 inline namespace v3 {
 class table;
@@ -97,7 +99,7 @@ class StrictDocument {
   mutable std::set<std::string> consumed_;
 };
 
-/// Format a double for messages and TOML output with round-trip precision.
-std::string format_number(double value);
+/// Round-trip text of a double for messages and TOML output (core/format.hpp).
+using core::format_number;
 
 }  // namespace fgs::io

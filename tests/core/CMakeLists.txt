@@ -1,1 +1,1 @@
-fgs_add_test(test_core SOURCES test_rng.cpp test_grid.cpp LIBS fgs_core)
+fgs_add_test(test_core SOURCES test_rng.cpp test_grid.cpp test_format.cpp LIBS fgs_core)
