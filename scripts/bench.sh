@@ -13,9 +13,6 @@ scripts/build.sh
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 mkdir -p bench/results
 out=bench/results/latest.txt
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-exe=build/src/cli/fgscaffold
 {
   echo "# fgscaffold benchmarks, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores"
   echo "## generate: close + voxelise each paper design at 0.1 mm"
@@ -26,13 +23,12 @@ exe=build/src/cli/fgscaffold
   build/bench/abm/bench_abm_defect designs/axial_uniform.toml designs/defects/ovine_femur_30mm.toml 60 10
   echo "## search: epsilon-constraint vs random / LHS at equal budget"
   build/bench/search/bench_search
-  horizons="60"
-  [ $full = 1 ] && horizons="60 150"
-  for days in $horizons; do
-    echo "## evaluate axial_uniform, $days days (time split from evaluation.json; peak RSS from /usr/bin/time)"
-    /usr/bin/time -f "peak_rss_kB=%M wall_s=%e" "$exe" evaluate designs/axial_uniform.toml --days "$days" \
-      --quiet --out "$tmp/eval$days" 2>&1 | grep peak_rss || true
-    grep -A6 '"timing_s"' "$tmp/eval$days/evaluation.json" | tr -d ' \n'; echo
-  done
+  if [ $full = 1 ]; then
+    echo "## evaluate: 60- and 150-day evaluations of axial Type 2 (time split, peak RSS)"
+    bench/evaluate/bench_evaluate.sh designs/axial_type2.toml elastic 60 150
+  else
+    echo "## evaluate: 60-day evaluation of axial Type 2 (time split, peak RSS)"
+    bench/evaluate/bench_evaluate.sh designs/axial_type2.toml elastic 60
+  fi
 } | tee "$out"
 echo "written $out"

@@ -6,6 +6,7 @@
 // Steps: 1 read design and defect (strict), 2 porosity closure and defect lattice, 3 day-0 stress,
 // 4 the day loop (FE every 3 days from day 6, cells every day), 5 replicates with seeds S, S+1, ...,
 // 6 evaluation.json, timeseries.csv, tissue maps at the snapshot days, ingrowth curve, manifest.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -115,7 +116,12 @@ int run_evaluate(const CommonOptions& common) {
 
   // 2. Closure and lattice.
   progress(common, "evaluate " + design.name + ": porosity closure and defect lattice");
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto t_case = Clock::now();
   const evaluate::ScaffoldCase c = evaluate::build_case(design, spec);
+  const double case_s = seconds_since(t_case);
+  double io_s = 0;  // checkpoints, lattice snapshots and the run folder's files
   if (!c.feasible) throw core::InputError(common.input, "", "", "design infeasible: " + c.infeasible_reason);
 
   // 3–5. Day loop per replicate, checkpointed beside the run folder: an interrupted run started again
@@ -144,12 +150,16 @@ int run_evaluate(const CommonOptions& common) {
     hooks.every_days = opt.checkpoint_every;
     hooks.resume = state ? &*state : nullptr;
     hooks.save = [&](const evaluate::RegenerationState& st) {
+      const auto t = Clock::now();
       io::write_file_atomic(file, io::encode_checkpoint(st, key));
+      io_s += seconds_since(t);
     };
     if (r == 0) {
       hooks.lattice_days = opt.vti_days;
       hooks.lattice = [&](int day, const std::vector<std::uint8_t>& cells) {
+        const auto t = Clock::now();
         lattice_vti.emplace_back(day, lattice_window_vti(c.model, cells));
+        io_s += seconds_since(t);
       };
     }
     runs.push_back(evaluate::run_regeneration(
@@ -159,6 +169,7 @@ int run_evaluate(const CommonOptions& common) {
   progress(common, "evaluate " + design.name + ": done", true);
 
   // 6. Outputs.
+  const auto t_out = Clock::now();
   io::RunFolder run(common.run_dir());
   const auto& first = runs.front();
   io::CsvWriter ts({"day", "replicate", "ingrowth_percent", "immature_percent", "msc", "fibroblast",
@@ -236,8 +247,10 @@ int run_evaluate(const CommonOptions& common) {
                                     {"p99_MPa", first.evaluation.p99_von_mises_MPa},
                                     {"p999_MPa", first.evaluation.p999_von_mises_MPa}};
   out["options"] = {{"strain", opt.strain}, {"fluid_velocity", opt.velocity}, {"stimulus", opt.stimulus}};
+  io_s += seconds_since(t_out);
+  // FE, ABM and setup (day-0 stress) of the first replicate; closure + lattice and I/O of the whole run.
   out["timing_s"] = {{"fe", first.fe_s}, {"abm", first.abm_s}, {"setup", first.setup_s},
-                     {"total_per_replicate", first.evaluation.wall_time_s}};
+                     {"total_per_replicate", first.evaluation.wall_time_s}, {"case_build", case_s}, {"io", io_s}};
   out["fe_solves"] = first.fe_solves;
   out["units"] = {{"stress", "MPa"}, {"length", "mm"}, {"time", "day"}};
   run.write_json("evaluation.json", out);
