@@ -7,7 +7,7 @@
 // and, per size, {"h_mm":..,"speedup_total":..,"speedup_solve":..} (Jacobi time / multigrid time).
 //
 // Usage: bench_elastic [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 30000] [--no-jacobi]
-//        [--degree 2] [--coarse 3000] [--no-plate]
+//        [--degree 2] [--coarse 3000] [--block F] [--vcycle] [--no-plate]
 // Sample: bench_elastic --h 0.8,0.4 --threads 2
 #include <sys/resource.h>
 
@@ -42,9 +42,9 @@ void print(double h, bool plate, const char* name, const fgs::fem::ElasticSoluti
   std::printf(
       "{\"h_mm\":%.4g,\"plate\":%s,\"preconditioner\":\"%s\",\"free_dofs\":%zu,\"levels\":%d,\"iterations\":%d,"
       "\"status\":\"%s\",\"relative_residual\":%.3e,\"setup_s\":%.3f,\"solve_s\":%.3f,\"solver_bytes\":%zu,"
-      "\"bytes_per_dof\":%.1f,\"peak_rss_bytes\":%ld,\"threads\":%d}\n",
+      "\"bytes_per_dof\":%.1f,\"peak_rss_bytes\":%ld,\"stiff_block_dofs\":%zu,\"threads\":%d}\n",
       h, plate ? "true" : "false", name, s.free_dofs, s.levels, s.iterations, fgs::core::to_string(s.status), s.relative_residual, s.setup_s,
-      s.solve_s, s.memory_bytes, double(s.memory_bytes) / double(s.free_dofs), peak_rss_bytes(), threads);
+      s.solve_s, s.memory_bytes, double(s.memory_bytes) / double(s.free_dofs), peak_rss_bytes(), s.stiff_block_dofs, threads);
   std::fflush(stdout);
 }
 
@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--jacobi-max") && has) jacobi_max = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--degree") && has) opt.smoother_degree = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--coarse") && has) opt.coarse_max_dofs = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--block") && has) opt.stiff_block_fraction = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--vcycle")) opt.cycle = fgs::fem::Cycle::kV;
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;
     else if (!std::strcmp(argv[i], "--no-plate")) plate = false;
     else {

@@ -11,6 +11,9 @@
 /// Galerkin product P^T A P, stored as one dense 24 x 24 matrix per coarse element (a coarse cell with
 /// one copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
+/// On the fine level an optional stiff-body block (the dofs around the stiffest elements, e.g. a steel
+/// plate and screws) is solved exactly between the Chebyshev smoother and the coarse correction, in
+/// mirrored order after it, so the V-cycle stays symmetric positive definite.
 ///
 /// Eliminated dofs: every fixed component and every component of a node that touches no active element
 /// (youngs_MPa > 0). They stay exactly 0 in the solution; forces applied there are ignored (reactions).
@@ -30,6 +33,10 @@ namespace fgs::fem {
 /// Preconditioner of the conjugate-gradient iteration.
 enum class Preconditioner { kMultigrid, kJacobi };
 
+/// Multigrid cycle: V (one coarse correction per level) or W (two, the second on the remaining
+/// coarse residual; symmetric as well, costlier on the coarse levels).
+enum class Cycle { kV, kW };
+
 /// Options of the elastic solver; validate() throws core::InputError naming the offending field.
 struct SolverOptions {
   Preconditioner preconditioner = Preconditioner::kMultigrid;
@@ -37,13 +44,24 @@ struct SolverOptions {
   int max_iterations = 5000;         ///< >= 1
   int threads = 0;                   ///< OpenMP threads, 0 = the OpenMP default
   int coarse_max_dofs = 3000;        ///< coarsen until a level has at most this many free dofs, >= 1
+  Cycle cycle = Cycle::kW;           ///< multigrid cycle
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
+  /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
+  /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
+  /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate
+  /// and its screws) whose bending the coarse trilinear spaces represent poorly. 0 disables it (the
+  /// default: on the defect model its factor costs more than the iterations it saves); in [0, 1].
+  double stiff_block_fraction = 0.0;
+  /// The block is skipped when it would hold more than this fraction of the free dofs, in (0, 1].
+  double stiff_block_max_share = 0.25;
   void validate() const;
 };
 
 /// Result of an elastic solve.
 struct ElasticSolution {
+  /// kConverged when PCG met the tolerance and the true residual is within min(1e3 tol, sqrt(tol))
+  /// (rounding allowance; PCG restarts up to twice to reach tol itself); kInfeasible on a breakdown.
   core::SolveStatus status = core::SolveStatus::kNotConverged;
   std::vector<double> displacement_mm;  ///< 3 * num_nodes, component fastest [mm]; 0 on eliminated dofs
   int iterations = 0;                   ///< PCG iterations
@@ -53,6 +71,7 @@ struct ElasticSolution {
   std::size_t memory_bytes = 0;         ///< solver-owned memory (hierarchy, factor, work vectors) [bytes]
   int levels = 0;                       ///< multigrid levels including the fine one (1 for Jacobi)
   std::size_t free_dofs = 0;            ///< unknowns after elimination
+  std::size_t stiff_block_dofs = 0;     ///< unknowns of the stiff-body block smoother (0: none)
 };
 
 /// Checks sizes and values of a problem (grid positive, arrays sized, E >= 0 finite, nu in [0, 0.5)).
@@ -107,6 +126,8 @@ class ElasticSolver {
   double setup_seconds() const;
   int levels() const;
   std::size_t memory_bytes() const;
+  /// Unknowns of the fine-level stiff-body block (0 when there is none).
+  std::size_t stiff_block_dofs() const;
 
  private:
   struct Impl;
