@@ -1,0 +1,132 @@
+// Multigrid variants: V and W cycles, the fine-level stiff-body block smoother. Each must give a
+// symmetric positive definite preconditioner (it runs inside PCG and MINRES) and the same solution.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bench/fem/synthetic_model.hpp"
+#include "fem/elastic_solver.hpp"
+#include "fem_test_util.hpp"
+
+namespace fgs::fem {
+namespace {
+
+using testing::norm;
+
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+// Deterministic pseudo-random vector, 0 on eliminated dofs.
+std::vector<double> random_free(const ElasticSolver& s, unsigned seed) {
+  const auto& free = s.free_dofs();
+  std::vector<double> v(free.size(), 0.0);
+  unsigned x = seed;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    x = x * 1664525u + 1013904223u;
+    if (free[i]) v[i] = double(x >> 8) / double(1u << 24) - 0.5;
+  }
+  return v;
+}
+
+ElasticProblem plated(double h) {
+  synthetic::ModelOptions mo;
+  mo.h = h;
+  return synthetic::make_plated_bone(mo);
+}
+
+SolverOptions variant(Cycle cycle, double block) {
+  SolverOptions o;
+  o.relative_tolerance = 1e-10;
+  o.coarse_max_dofs = 500;
+  o.cycle = cycle;
+  o.stiff_block_fraction = block;
+  return o;
+}
+
+TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
+  const ElasticProblem p = plated(2.0);
+  for (Cycle cycle : {Cycle::kV, Cycle::kW})
+    for (double block : {0.0, 0.9}) {
+      const ElasticSolver s(p, variant(cycle, block));
+      ASSERT_GE(s.levels(), 3);
+      EXPECT_EQ(s.stiff_block_dofs() > 0, block > 0.0);
+      std::vector<double> bu, bv;
+      for (unsigned seed = 1; seed <= 3; ++seed) {
+        const std::vector<double> u = random_free(s, seed), v = random_free(s, 100 + seed);
+        s.apply_preconditioner(u, bu);
+        s.apply_preconditioner(v, bv);
+        const double vbu = dot(v, bu), ubv = dot(u, bv);
+        EXPECT_NEAR(vbu, ubv, 1e-9 * std::sqrt(dot(u, bu) * dot(v, bv)))
+            << "cycle " << int(cycle) << ", block " << block;
+        EXPECT_GT(dot(u, bu), 0.0);
+        // Eliminated dofs stay 0.
+        for (std::size_t i = 0; i < bu.size(); ++i)
+          if (!s.free_dofs()[i]) ASSERT_EQ(bu[i], 0.0);
+      }
+    }
+}
+
+TEST(Multigrid, VariantsAgreeAndStrongerOnesNeedFewerIterations) {
+  const ElasticProblem p = plated(2.0);
+  const ElasticSolution v = solve_elastic(p, variant(Cycle::kV, 0.0));
+  const ElasticSolution w = solve_elastic(p, variant(Cycle::kW, 0.0));
+  const ElasticSolution vb = solve_elastic(p, variant(Cycle::kV, 0.9));
+  for (const auto* s : {&v, &w, &vb}) {
+    ASSERT_EQ(s->status, core::SolveStatus::kConverged);
+    EXPECT_LT(s->relative_residual, 1e-9);
+    std::vector<double> d = s->displacement_mm;
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] -= v.displacement_mm[i];
+    EXPECT_LT(norm(d), 1e-7 * norm(v.displacement_mm));
+  }
+  EXPECT_LT(w.iterations, v.iterations);
+  // The plate and screws are the block (at 2 mm the plate is one element thick, so the gain is small;
+  // bench_elastic at 1 mm: 78 -> 25 iterations).
+  EXPECT_GT(vb.stiff_block_dofs, 0u);
+  EXPECT_LT(vb.iterations, v.iterations);
+}
+
+TEST(Multigrid, StiffBlockIsSkippedWhenTooLarge) {
+  // A homogeneous box: every element is "stiffest", so the block would be the whole problem.
+  ElasticProblem p = testing::box(8, 8, 8, 1.0, 1000.0f, 0.3f);
+  testing::fix_face(p, 2, 0, 7);
+  testing::traction_on_max_face(p, 2, 2, 1.0);
+  SolverOptions o = variant(Cycle::kV, 0.9);
+  const ElasticSolver s(p, o);
+  EXPECT_EQ(s.stiff_block_dofs(), 0u);
+  o.stiff_block_max_share = 1.0;
+  const ElasticSolver all(p, o);
+  EXPECT_EQ(all.stiff_block_dofs(), all.free_dofs().size() - std::size_t(3 * 81));  // z = 0 face fixed
+  const ElasticSolution sol = all.solve();
+  ASSERT_EQ(sol.status, core::SolveStatus::kConverged);
+  EXPECT_LE(sol.iterations, 2);  // an exact fine solve inside the V-cycle
+}
+
+TEST(Multigrid, OptionsValidated) {
+  const ElasticProblem p = testing::box(2, 2, 2, 1.0, 1.0f, 0.3f);
+  SolverOptions o;
+  o.stiff_block_fraction = -0.1;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+  o.stiff_block_fraction = 1.5;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+  o = SolverOptions{};
+  o.stiff_block_max_share = 0.0;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+}
+
+TEST(Multigrid, WCycleAndBlockIndependentOfThreadCount) {
+  const ElasticProblem p = plated(2.0);
+  SolverOptions o = variant(Cycle::kW, 0.9);
+  o.threads = 1;
+  const ElasticSolution a = solve_elastic(p, o);
+  o.threads = 2;
+  const ElasticSolution b = solve_elastic(p, o);
+  ASSERT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.displacement_mm, b.displacement_mm);
+}
+
+}  // namespace
+}  // namespace fgs::fem
