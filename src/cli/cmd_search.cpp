@@ -15,8 +15,6 @@
 #include "cli/command.hpp"
 #include "core/error.hpp"
 #include "defect/defect_spec.hpp"
-#include "evaluate/regeneration.hpp"
-#include "evaluate/scaffold_case.hpp"
 #include "io/defect_io.hpp"
 #include "io/study_io.hpp"
 
@@ -52,35 +50,7 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
   if (study.final_fidelity) check_lattice(*study.final_fidelity, "fidelity.final.lattice_mm");
 
   // 2. The evaluator: closure + defect lattice + coupled day loop, one design at one fidelity.
-  const io::DesignEvaluator evaluator = [&spec](const geometry::Design& design,
-                                                const evaluate::Fidelity& fidelity) {
-    evaluate::Evaluation e;
-    evaluate::ScaffoldCase c;
-    try {
-      c = evaluate::build_case(design, spec);
-    } catch (const core::InputError& error) {
-      e.feasible = false;
-      e.infeasible_reason = error.what();
-      return e;
-    }
-    if (!c.feasible) {
-      e.feasible = false;
-      e.infeasible_reason = c.infeasible_reason;
-      return e;
-    }
-    evaluate::RegenerationOptions ro;
-    ro.fidelity = fidelity;
-    ro.elastic.threads = 1;  // candidates run concurrently; each solve on one thread
-    try {
-      return evaluate::run_regeneration(c, ro).evaluation;
-    } catch (const std::exception& error) {
-      // A solver that fails on one candidate makes that candidate infeasible (recorded with the
-      // reason, and cached like any other outcome); the search goes on.
-      e.feasible = false;
-      e.infeasible_reason = std::string("evaluation failed: ") + error.what();
-      return e;
-    }
-  };
+  const io::DesignEvaluator evaluator = io::coupled_evaluator(spec);
 
   // 3-5. Search, outputs.
   io::StudyRunOptions o;

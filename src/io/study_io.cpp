@@ -8,10 +8,13 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "evaluate/regeneration.hpp"
+#include "evaluate/scaffold_case.hpp"
 #include "io/csv.hpp"
 #include "io/design_io.hpp"
 #include "io/plot.hpp"
@@ -478,6 +481,72 @@ search::Problem make_problem(const Study& study, const StudyFidelity& f,
   return p;
 }
 
+}  // namespace
+
+DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec) {
+  return [&spec](const geometry::Design& design, const evaluate::Fidelity& fidelity) {
+    evaluate::Evaluation e;
+    evaluate::ScaffoldCase c;
+    try {
+      c = evaluate::build_case(design, spec);
+    } catch (const core::InputError& error) {
+      e.feasible = false;
+      e.infeasible_reason = error.what();
+      return e;
+    }
+    if (!c.feasible) {
+      e.feasible = false;
+      e.infeasible_reason = c.infeasible_reason;
+      return e;
+    }
+    evaluate::RegenerationOptions ro;
+    ro.fidelity = fidelity;
+    ro.elastic.threads = 1;  // candidates run concurrently; each solve on one thread
+    try {
+      return evaluate::run_regeneration(c, ro).evaluation;
+    } catch (const std::exception& error) {
+      // A solver that fails on one candidate makes that candidate infeasible (recorded with the
+      // reason, and cached like any other outcome); the search goes on.
+      e.feasible = false;
+      e.infeasible_reason = std::string("evaluation failed: ") + error.what();
+      return e;
+    }
+  };
+}
+
+search::Problem study_problem(const Study& study, const StudyFidelity& f,
+                              const DesignEvaluator& evaluator) {
+  auto memo = std::make_shared<CandidateMemo>(study);
+  search::Problem p;
+  for (const auto& v : study.variables) p.variables.push_back({v.key, v.lower, v.upper});
+  p.objective_count = study.objectives.size();
+  p.constraint_count = constraint_count(study);
+  p.key = [&f, memo](std::span<const double> x) { return candidate_key(memo->get(x), f, x); };
+  p.evaluate = [&study, &f, &evaluator, memo](std::span<const double> x) {
+    return evaluate_candidate(study, memo->get(x), f, evaluator);
+  };
+  return p;
+}
+
+FrontPlacement place_against_front(const std::vector<search::Point2>& front, search::Point2 r) {
+  FrontPlacement out;
+  out.gap = std::numeric_limits<double>::infinity();
+  out.nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < front.size(); ++k) {
+    const auto& p = front[k];
+    if (p[0] <= r[0] && p[1] <= r[1] && (p[0] < r[0] || p[1] < r[1])) out.dominated = true;
+    out.gap = std::min(out.gap, std::max(p[0] - r[0], p[1] - r[1]));
+    const double d = std::hypot(p[0] - r[0], p[1] - r[1]);
+    if (d < out.nearest) {
+      out.nearest = d;
+      out.nearest_member = k;
+    }
+  }
+  return out;
+}
+
+namespace {
+
 /// Raw (study-unit) value of objective i from a minimised outcome value.
 double raw_value(const Study& s, std::size_t i, double minimised) {
   return objectives::as_minimised(*objectives::find_objective(s.objectives[i]), minimised);
@@ -764,9 +833,33 @@ StudyRunResult run_study(const Study& study, const DesignEvaluator& evaluator,
       else
         j["final_reason"] = f.reason;
     }
+    if (r.ok && options.pareto && !front.empty() && r.raw.size() == 2) {
+      // Placement against the search-fidelity front, in the front's normalised minimised objectives.
+      std::vector<search::Point2> members;
+      for (std::size_t i : front)
+        members.push_back(norm.normalise(
+            search::Point2{history[i].outcome.objectives[0], history[i].outcome.objectives[1]}));
+      const search::Point2 u = norm.normalise(search::Point2{
+          objectives::as_minimised(*objectives::find_objective(study.objectives[0]), r.raw[0]),
+          objectives::as_minimised(*objectives::find_objective(study.objectives[1]), r.raw[1])});
+      const FrontPlacement pl = place_against_front(members, u);
+      j["normalised"] = {u[0], u[1]};
+      j["dominated_by_front"] = pl.dominated;
+      j["front_gap_normalised"] = pl.gap;
+      j["nearest_member"] = pl.nearest_member;
+      j["nearest_distance_normalised"] = pl.nearest;
+      char line[256];
+      std::snprintf(line, sizeof line, "reference %s: %s by the front (gap %+.3f, nearest member %zu at %.3f, normalised)",
+                    r.label.c_str(), pl.dominated ? "dominated" : "not dominated", pl.gap,
+                    pl.nearest_member, pl.nearest);
+      say(line, true);
+    }
     ref_json.push_back(j);
   }
   summary["reference_designs"] = ref_json;
+  summary["reference_placement_note"] =
+      "normalised minimised objectives of the search front (ideal 0, nadir 1); gap = min over "
+      "members of max_i (member_i - reference_i): negative when the front dominates the reference";
 
   // Front plot: objective 2 (x) against objective 1 (y), every evaluation, front(s), references.
   if (study.objectives.size() == 2) {

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "defect/defect_spec.hpp"
 #include "evaluate/evaluator.hpp"
 #include "geometry/design.hpp"
 #include "search/pareto.hpp"
@@ -88,6 +89,32 @@ std::vector<double> variable_values(const Study& study, const geometry::Design& 
 /// Evaluates one (solved) design at one fidelity: the real evaluator, or a stand-in in tests.
 using DesignEvaluator =
     std::function<evaluate::Evaluation(const geometry::Design&, const evaluate::Fidelity&)>;
+
+/// The coupled evaluator of the `fgscaffold search` / `pareto` commands for one defect: build the case
+/// (lattice of the solved design in the defect), run FE + regeneration at the fidelity on one thread
+/// (candidates run concurrently). A design that cannot be built or a solver that fails gives an
+/// infeasible evaluation with the reason, never an exception. `spec` must outlive the evaluator.
+DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec);
+
+/// The search problem of `study` at fidelity `f`: one variable per study variable, the study's
+/// objectives (minimised form, study order) and scaled constraints; every candidate closed for the
+/// target porosity (memoised), cache key = solved design + fidelity + seeds (a candidate that cannot
+/// be closed is a failed evaluation keyed by its variables). `study`, `f` and `evaluator` must outlive
+/// the problem.
+search::Problem study_problem(const Study& study, const StudyFidelity& f,
+                              const DesignEvaluator& evaluator);
+
+/// Where a reference design sits relative to a front (both in normalised minimised objectives).
+struct FrontPlacement {
+  bool dominated = false;  ///< some front member is at least as good in both and better in one
+  /// min over members p of max_i (p_i - r_i): < 0 when dominated (by that margin in the objective
+  /// improved least), > 0 when the front must improve its worse objective by that much to reach r.
+  double gap = 0;
+  double nearest = 0;         ///< Euclidean distance to the nearest member
+  std::size_t nearest_member = 0;  ///< index into `front`
+};
+/// Placement of `r` against `front` (not empty).
+FrontPlacement place_against_front(const std::vector<search::Point2>& front, search::Point2 r);
 
 struct StudyRunOptions {
   std::filesystem::path out_dir;     ///< run folder (staged, committed at the end)

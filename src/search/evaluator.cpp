@@ -1,6 +1,7 @@
 #include "search/evaluator.hpp"
 
 #include <chrono>
+#include <optional>
 
 namespace fgs::search {
 
@@ -17,7 +18,28 @@ Record Evaluator::evaluate(std::span<const double> x, int task) {
   record.x.assign(x.begin(), x.end());
   record.task = task;
   const std::string key = problem_.key ? problem_.key(x) : default_key(x);
-  if (auto hit = cache_->find(key)) {
+  std::optional<Outcome> hit;
+  {
+    // Claim the key, or wait while another thread evaluates it (its result is then in the cache).
+    std::unique_lock lock(flight_mutex_);
+    flight_done_.wait(lock, [&] { return !in_flight_.count(key); });
+    hit = cache_->find(key);
+    if (!hit) in_flight_.insert(key);
+  }
+  // Releases the claim however the evaluation ends (an exception included).
+  struct Release {
+    Evaluator* self;
+    const std::string* key;
+    ~Release() {
+      if (!key) return;
+      {
+        std::lock_guard lock(self->flight_mutex_);
+        self->in_flight_.erase(*key);
+      }
+      self->flight_done_.notify_all();
+    }
+  } release{this, hit ? nullptr : &key};
+  if (hit) {
     record.outcome = std::move(*hit);
     record.cached = true;
     hits_.fetch_add(1);

@@ -53,12 +53,14 @@ const char* result_text(nlopt_result r) {
 
 /// Per-run state shared by the NLopt callbacks.
 struct Context {
-  Context(Evaluator& e, const Scalarisation& s, const SearchOptions& o, int t)
-      : evaluator(e), scalar(s), options(o), task(t) {}
+  Context(Evaluator& e, const Scalarisation& s, const SearchOptions& o, int t, KnownPoints& k)
+      : evaluator(e), scalar(s), options(o), task(t), known(k) {}
   Evaluator& evaluator;
   const Scalarisation& scalar;
   const SearchOptions& options;
   int task;
+  KnownPoints& known;
+  long new_points = 0;
   nlopt_opt outer = nullptr;
   std::vector<Record> history;
   std::vector<double> last_x;
@@ -111,6 +113,12 @@ struct Context {
       if (outer) nlopt_force_stop(outer);
       return nullptr;
     }
+    const long cap = static_cast<long>(kRequestCapFactor) * options.max_evaluations;
+    if (static_cast<long>(history.size()) >= cap) {
+      budget_reached = true;
+      if (outer) nlopt_force_stop(outer);
+      return nullptr;
+    }
     try {
       last = evaluator.evaluate(std::span<const double>(x, n), task);
     } catch (...) {
@@ -120,9 +128,11 @@ struct Context {
     }
     last_x.assign(x, x + n);
     has_last = true;
+    if (known.insert(last_x).second) ++new_points;
     history.push_back(last);
     consider(last);
-    if (static_cast<int>(history.size()) >= options.max_evaluations) budget_reached = true;
+    if (new_points >= options.max_evaluations || static_cast<long>(history.size()) >= cap)
+      budget_reached = true;
     return &last;
   }
 };
@@ -282,7 +292,8 @@ bool extra_feasible(const Scalarisation& scalar, const Record& record, double to
 }
 
 SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
-                             const SearchOptions& options, std::span<const double> x0, int task) {
+                             const SearchOptions& options, std::span<const double> x0, int task,
+                             KnownPoints* known) {
   SearchResult result;
   const Problem& problem = evaluator.problem();
   if (std::string rule = problem.validate(); !rule.empty()) {
@@ -305,11 +316,13 @@ SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
   const unsigned m =
       static_cast<unsigned>(problem.constraint_count + scalar.extra_constraint_count);
 
-  Context ctx(evaluator, scalar, options, task);
+  KnownPoints own_known;
+  Context ctx(evaluator, scalar, options, task, known ? *known : own_known);
   const int runs = is_global(options.algorithm) ? 1 : 1 + options.restarts;
+  const int cap = kRequestCapFactor * options.max_evaluations;
   nlopt_result code = NLOPT_FAILURE;
   for (int run = 0; run < runs; ++run) {
-    const int remaining = options.max_evaluations - static_cast<int>(ctx.history.size());
+    const int remaining = cap - static_cast<int>(ctx.history.size());
     if (remaining <= 0 || ctx.budget_reached || evaluator.stop_requested()) break;
     const double before = ctx.has_best ? ctx.best_value : std::numeric_limits<double>::infinity();
     if (run > 0 && (result.returned_point_feasible || !ctx.has_best)) {
@@ -340,6 +353,7 @@ SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
         returned = ctx.last;
       } else {
         returned = evaluator.evaluate(x, task);
+        if (ctx.known.insert(x).second) ++ctx.new_points;
         ctx.history.push_back(returned);
         ctx.consider(returned);
       }
@@ -353,6 +367,7 @@ SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
   }
   result.nlopt_code = static_cast<int>(code);
   result.evaluations = static_cast<long>(ctx.history.size());
+  result.new_points = ctx.new_points;
   result.history = std::move(ctx.history);
   if (ctx.has_best) {
     result.best = std::move(ctx.best);

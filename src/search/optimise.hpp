@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <string_view>
@@ -32,7 +33,9 @@ bool handles_constraints(Algorithm algorithm);
 struct SearchOptions {
   Algorithm algorithm = Algorithm::kCobyla;
   Algorithm local = Algorithm::kCobyla;  ///< subsidiary of MLSL and AUGLAG: cobyla, bobyqa or neldermead
-  int max_evaluations = 200;             ///< distinct points evaluated by one run (cache hits count)
+  int max_evaluations = 200;             ///< budget: points new to the run (and to its `known` set,
+                                         ///< see minimise_scalar) it may ask for; fresh evaluations
+                                         ///< and hits of a persistent cache count alike
   double xtol_rel = 1e-6;                ///< NLopt relative tolerance on x
   double ftol_rel = 1e-10;               ///< NLopt relative tolerance on the objective
   double constraint_tol = 1e-6;          ///< g <= constraint_tol counts as feasible
@@ -62,15 +65,29 @@ struct SearchResult {
   bool returned_point_feasible = false;  ///< NLopt's own returned point passed the re-check
   int nlopt_code = 0;        ///< nlopt_result of the run
   std::string message;       ///< how the run ended, in words
-  long evaluations = 0;      ///< points this run asked for (fresh or cached)
+  long evaluations = 0;      ///< points this run asked for (fresh or cached, known ones included)
+  long new_points = 0;       ///< of them, points that used the budget (not in `known` before)
   std::vector<Record> history;  ///< every point this run asked for, in order
 };
 
+/// Points a sequence of runs has already asked for (exact values).
+using KnownPoints = std::set<std::vector<double>>;
+
+/// Requests of one run are capped at this multiple of its budget (known points cost no budget, so a
+/// run that keeps revisiting them still ends).
+inline constexpr int kRequestCapFactor = 4;
+
 /// Minimise a scalarisation from x0 (clamped into the bounds; empty: the box centre). `task` tags the
-/// history records. Returns a status instead of throwing; an exception from the caller's function
-/// stops the run and is rethrown.
+/// history records. `known` (optional) holds the points earlier runs of the caller's sequence asked
+/// for, e.g. a warm-started chain of sub-problems: asking for one again costs no budget, so a run
+/// restarted at the previous optimum does not spend its budget re-walking the same first simplex;
+/// every point this run asks for is added. It must be filled in a thread-count-independent order
+/// (never shared by concurrent runs) for the run to be deterministic. Without it the run keeps its
+/// own set. Returns a status instead of throwing; an exception from the caller's function stops the
+/// run and is rethrown.
 SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
-                             const SearchOptions& options, std::span<const double> x0, int task);
+                             const SearchOptions& options, std::span<const double> x0, int task,
+                             KnownPoints* known = nullptr);
 
 /// Minimise objective `objective` of `problem` subject to its constraints.
 SearchResult minimise(const Problem& problem, std::size_t objective, const SearchOptions& options,

@@ -117,6 +117,23 @@ class LiveFront {
   std::vector<Point2> front_;
 };
 
+/// `norm` widened to the extremes of `front` (raw points, any order) when the front holds a point
+/// beyond an ideal value (an anchor that stopped on its budget, or a noisy objective).
+Normalisation widened(Normalisation norm, const std::vector<Point2>& front) {
+  if (front.empty()) return norm;
+  Point2 lo = front[0], hi = front[0];  // per objective over the front
+  for (const auto& p : front)
+    for (int i = 0; i < 2; ++i) {
+      lo[i] = std::min(lo[i], p[i]);
+      hi[i] = std::max(hi[i], p[i]);
+    }
+  if (lo[0] < norm.ideal[0] || lo[1] < norm.ideal[1]) {
+    norm.ideal = {std::min(norm.ideal[0], lo[0]), std::min(norm.ideal[1], lo[1])};
+    norm.nadir = {std::max(norm.nadir[0], hi[0]), std::max(norm.nadir[1], hi[1])};
+  }
+  return norm;
+}
+
 Scalarisation make_scalar(Scalarisation2 method, double parameter, double rho,
                           const Normalisation& norm, std::array<std::size_t, 2> obj) {
   Scalarisation s;
@@ -152,7 +169,8 @@ SearchResult run_anchor(Evaluator& ev, std::array<std::size_t, 2> obj, int which
   const std::size_t a = obj[which], b = obj[1 - which];
   Scalarisation first;
   first.objective = [a](const Outcome& out) { return out.objectives[a]; };
-  SearchResult stage1 = minimise_scalar(ev, first, o.anchor_search, {}, task);
+  KnownPoints known;  // stage 2 starts at stage 1's optimum: its first simplex is mostly known
+  SearchResult stage1 = minimise_scalar(ev, first, o.anchor_search, {}, task, &known);
   if (stage1.status == core::SolveStatus::kInfeasible || ev.stop_requested()) return stage1;
   double lo = stage1.best_value, hi = stage1.best_value;
   for (const auto& r : stage1.history)
@@ -167,7 +185,7 @@ SearchResult run_anchor(Evaluator& ev, std::array<std::size_t, 2> obj, int which
   second.extra_constraints = [a, bound](const Outcome& out, std::span<double> g) {
     g[0] = out.objectives[a] - bound;
   };
-  SearchResult stage2 = minimise_scalar(ev, second, o.anchor_search, stage1.best.x, task);
+  SearchResult stage2 = minimise_scalar(ev, second, o.anchor_search, stage1.best.x, task, &known);
   SearchResult anchor = stage2.status == core::SolveStatus::kInfeasible ? stage1 : stage2;
   anchor.history = std::move(stage1.history);
   anchor.history.insert(anchor.history.end(), stage2.history.begin(), stage2.history.end());
@@ -218,8 +236,10 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
       state.cache_hits = evaluator.cache_hits();
       state.front_size = live.points().size();
       if (state.normalised) {
+        // Same rule as the final figure: widened to the front's extremes where it beats an anchor.
+        const Normalisation n = widened(live_norm, live.points());
         std::vector<Point2> u;
-        for (const auto& p : live.points()) u.push_back(live_norm.normalise(p));
+        for (const auto& p : live.points()) u.push_back(n.normalise(p));
         state.hypervolume = hypervolume_2d(u, options.reference);
       }
       progress(state);
@@ -275,6 +295,10 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
     for (int c = 0; c < C; ++c) {
       guard([&] {
         const int begin = c * K / C, end = (c + 1) * K / C;
+        // Points this chain knows: the anchors' and its own earlier sub-problems' (a warm start at
+        // the previous optimum re-asks for many of them; that costs no budget).
+        KnownPoints known;
+        for (const auto& r : anchor_history) known.insert(r.x);
         std::vector<double> x0;
         for (int k = begin; k < end && !evaluator.stop_requested(); ++k) {
           const double parameter = 1.0 - (k + 1.0) / (K + 1.0);
@@ -296,7 +320,7 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
           sub.index = k;
           sub.parameter = parameter;
           sub.chain = c;
-          sub.search = minimise_scalar(evaluator, s, options.sweep_search, x0, k);
+          sub.search = minimise_scalar(evaluator, s, options.sweep_search, x0, k, &known);
           if (!sub.search.best.x.empty()) x0 = sub.search.best.x;
           std::lock_guard lock(live_mutex);
           ++state.subproblems_done;
@@ -325,14 +349,13 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
   // (an anchor stopped on its budget, or a noisy objective), the reported normalisation is widened
   // to the archive's extremes, so normalised values of the front lie in [0, 1].
   if (!result.archive.empty()) {
-    Normalisation& n = result.normalisation;
-    const auto& first = result.history[result.archive.front()].outcome.objectives;  // min f1
-    const auto& last = result.history[result.archive.back()].outcome.objectives;    // min f2
-    if (first[obj[0]] < n.ideal[0] || last[obj[1]] < n.ideal[1]) {
-      result.anchors_widened = true;
-      n.ideal = {std::min(n.ideal[0], first[obj[0]]), std::min(n.ideal[1], last[obj[1]])};
-      n.nadir = {std::max(n.nadir[0], last[obj[0]]), std::max(n.nadir[1], first[obj[1]])};
-    }
+    std::vector<Point2> front;
+    for (std::size_t i : result.archive)
+      front.push_back({result.history[i].outcome.objectives[obj[0]],
+                       result.history[i].outcome.objectives[obj[1]]});
+    const Normalisation n = widened(result.normalisation, front);
+    result.anchors_widened = n.ideal != result.normalisation.ideal;
+    result.normalisation = n;
   }
   result.hypervolume = normalised_hypervolume(result.history, result.archive, obj,
                                               result.normalisation, options.reference);

@@ -55,7 +55,9 @@ TEST(Optimise, EveryAlgorithmMinimisesUnconstrainedValley) {
     o.xtol_rel = 1e-8;
     const SearchResult r = minimise(p, 0, o);
     ASSERT_NE(r.status, SolveStatus::kInfeasible) << name << ": " << r.message;
-    EXPECT_LE(r.evaluations, o.max_evaluations + 1) << name;
+    // The budget counts new points; requests (revisits included) are capped.
+    EXPECT_LE(r.new_points, o.max_evaluations + 1) << name;
+    EXPECT_LE(r.evaluations, kRequestCapFactor * o.max_evaluations + 1) << name;
     EXPECT_LT(r.best_value, is_global(o.algorithm) ? 1e-3 : 1e-8) << name << " " << r.message;
   }
 }
