@@ -3,6 +3,7 @@
 #include "fem/elastic_solver.hpp"
 #include "fem/hex8.hpp"
 
+#include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -75,6 +76,8 @@ void PoroelasticOptions::validate() const {
           std::to_string(relative_tolerance), "must be in (0, 1)");
   require(preconditioner_max_poisson >= 0.0 && preconditioner_max_poisson < 0.5, "preconditioner_max_poisson",
           std::to_string(preconditioner_max_poisson), "must be in [0, 0.5)");
+  require(schur_scale > 0.0 && std::isfinite(schur_scale), "schur_scale", std::to_string(schur_scale),
+          "must be positive");
   require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
 }
 
@@ -115,7 +118,11 @@ struct PoroelasticStepper::Impl {
   std::vector<double> inv_kdiag;
   std::unique_ptr<ElasticSolver> mg;
   std::unique_ptr<Eigen::IncompleteCholesky<double, Eigen::Lower>> pic;
+  std::unique_ptr<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>> pchol;
   double pic_dt = -1.0;
+  // Work vectors of apply() and precondition() (full displacement, pressure); not for concurrent use.
+  mutable std::vector<double> work_u, work_y, work_p, work_ap, work_gu;
+  std::vector<double> lam_pc;      // per element: lambda of the preconditioner's displacement block
 
   std::array<std::size_t, 8> element_nodes(std::size_t e) const {
     const int i = int(e % std::size_t(g.nx));
@@ -141,6 +148,8 @@ struct PoroelasticStepper::Impl {
   void apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const;
   void factor_direct(double dt);
   void build_preconditioner(double dt);
+  Eigen::SparseMatrix<double> coupling_matrix() const;
+  std::vector<double> stiffness_diagonal(const std::vector<double>& lam_e) const;
   void precondition(const std::vector<double>& r, std::vector<double>& z) const;
   core::SolveStatus minres(const std::vector<double>& b, std::vector<double>& x, double dt);
 };
@@ -338,7 +347,9 @@ void PoroelasticStepper::Impl::apply_a(const std::vector<double>& pv, std::vecto
 /// y = [K u - G p; -G^T u - A p] for x = [u (reduced); p (pressure dofs)].
 void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<double>& y, double dt) const {
   const auto& uh = unit_hex();
-  std::vector<double> ufull, yfull(3 * nn, 0.0);
+  std::vector<double>& ufull = work_u;
+  std::vector<double>& yfull = work_y;
+  yfull.assign(3 * nn, 0.0);
   expand(x, ufull);
   for (const auto& elems : colour) {
 #pragma omp parallel for schedule(static)
@@ -366,10 +377,12 @@ void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<d
   }
   y.assign(nu + np, 0.0);
   restrict_add(yfull, y);
-  std::vector<double> pv(x.begin() + Index(nu), x.end()), ap, gu;
-  apply_a(pv, ap, dt);
-  gtu(ufull, gu);
-  for (std::size_t i = 0; i < np; ++i) y[nu + i] = -gu[i] - ap[i];
+  std::vector<double>& pv = work_p;
+  pv.assign(x.begin() + Index(nu), x.end());
+  apply_a(pv, work_ap, dt);
+  gtu(ufull, work_gu);
+#pragma omp parallel for schedule(static)
+  for (Index i = 0; i < Index(np); ++i) y[nu + std::size_t(i)] = -work_gu[std::size_t(i)] - work_ap[std::size_t(i)];
 }
 
 void PoroelasticStepper::Impl::factor_direct(double dt) {
@@ -410,8 +423,8 @@ void PoroelasticStepper::Impl::factor_direct(double dt) {
 }
 
 void PoroelasticStepper::Impl::build_preconditioner(double dt) {
-  const auto& uh = unit_hex();
   const double cap = opt.preconditioner_max_poisson;
+  if (pic_dt != dt) lam_pc = lam;
   if (cap > 0.0 && pic_dt != dt) {
     // Stiffened (towards undrained) moduli for the preconditioner; the Schur term follows them.
     const double vol = h * h * h;
@@ -424,6 +437,7 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
       stiff.youngs_MPa[e] = float(mu[e] * (3.0 * lam_new + 2.0 * mu[e]) / (lam_new + mu[e]));
       stiff.poisson[e] = float(lam_new / (2.0 * (lam_new + mu[e])));
       d_schur[i] = a * a * vol / (lam_new + 2.0 * mu[e]);
+      lam_pc[e] = lam_new;
     }
     if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) mg = std::make_unique<ElasticSolver>(stiff);
   }
@@ -431,28 +445,41 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
     mg = std::make_unique<ElasticSolver>(prob.solid);
   }
   if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && inv_kdiag.size() != nu) {
-    std::vector<double> dfull(3 * nn, 0.0);
-    for (const auto& elems : colour) {
-#pragma omp parallel for schedule(static)
-      for (Index q = 0; q < Index(elems.size()); ++q) {
-        const std::size_t e = elems[std::size_t(q)];
-        const auto n = element_nodes(e);
-        for (int a = 0; a < 8; ++a)
-          for (int c = 0; c < 3; ++c) {
-            const int r = 3 * a + c;
-            dfull[3 * n[a] + c] += h * (lam[e] * uh.k_lambda[std::size_t(r) * 25] + mu[e] * uh.k_mu[std::size_t(r) * 25]);
-          }
-      }
-    }
-    inv_kdiag.assign(nu, 0.0);
-    restrict_add(dfull, inv_kdiag);
+    inv_kdiag = stiffness_diagonal(lam);
     for (auto& v : inv_kdiag) v = 1.0 / v;
   }
-  if (pic && pic_dt == dt) return;
+  if ((pic || pchol) && pic_dt == dt) return;
+  pic.reset();
+  pchol.reset();
+  // Pressure block: A (= S + dt H) plus the Schur term of the chosen approximation.
   std::vector<Eigen::Triplet<double, int>> trip;
   trip.reserve(np * 4);
+  PoroSchurApproximation schur = opt.schur;
+  if (schur == PoroSchurApproximation::kSparse && np > opt.sparse_schur_max_pressure_dofs)
+    schur = PoroSchurApproximation::kJacobiDiagonal;
+  const bool sparse = schur == PoroSchurApproximation::kSparse || schur == PoroSchurApproximation::kSparseIncomplete;
+  Eigen::SparseMatrix<double> gtg;
+  if (schur != PoroSchurApproximation::kLocal && np > 0) {
+    // G^T diag(K')^-1 G with K' the preconditioner's displacement block (stiffened moduli).
+    const std::vector<double> kd = stiffness_diagonal(lam_pc);
+    Eigen::SparseMatrix<double> gm = coupling_matrix();
+    Eigen::VectorXd dinv(static_cast<Index>(nu));
+    for (std::size_t r = 0; r < nu; ++r) dinv[Index(r)] = kd[r] > 0.0 ? 1.0 / kd[r] : 0.0;
+    if (sparse) {
+      for (auto& v : dinv) v *= opt.schur_scale;
+      Eigen::SparseMatrix<double> dg = dinv.asDiagonal() * gm;
+      gtg = Eigen::SparseMatrix<double>(gm.transpose() * dg);
+    } else {
+      for (Index i = 0; i < gm.outerSize(); ++i) {
+        double sum = 0.0;
+        for (Eigen::SparseMatrix<double>::InnerIterator it(gm, i); it; ++it)
+          sum += it.value() * it.value() * dinv[it.row()];
+        d_schur[std::size_t(i)] = sum;
+      }
+    }
+  }
   for (std::size_t i = 0; i < np; ++i) {
-    trip.emplace_back(int(i), int(i), a_diag(i, dt) + d_schur[i]);
+    trip.emplace_back(int(i), int(i), a_diag(i, dt) + (sparse ? 0.0 : d_schur[i]));
     for (int f = 0; f < 6; ++f) {
       const Index j = nb[i][f];
       if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
@@ -460,25 +487,72 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   }
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
   m.setFromTriplets(trip.begin(), trip.end());
-  pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
-  pic->compute(m);
+  if (sparse) m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
+  if (schur == PoroSchurApproximation::kSparse) {
+    pchol = std::make_unique<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>>();
+    pchol->setMode(Eigen::CholmodSupernodalLLt);
+    pchol->compute(m);
+  } else {
+    pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
+    pic->compute(m);
+  }
   pic_dt = dt;
+}
+
+/// Diagonal of the displacement stiffness on the reduced dofs for per-element lambda `lam_e` (mu as is).
+std::vector<double> PoroelasticStepper::Impl::stiffness_diagonal(const std::vector<double>& lam_e) const {
+  const auto& uh = unit_hex();
+  std::vector<double> dfull(3 * nn, 0.0);
+  for (const auto& elems : colour) {
+#pragma omp parallel for schedule(static)
+    for (Index q = 0; q < Index(elems.size()); ++q) {
+      const std::size_t e = elems[std::size_t(q)];
+      const auto n = element_nodes(e);
+      for (int a = 0; a < 8; ++a)
+        for (int c = 0; c < 3; ++c) {
+          const int r = 3 * a + c;
+          dfull[3 * n[a] + c] +=
+              h * (lam_e[e] * uh.k_lambda[std::size_t(r) * 25] + mu[e] * uh.k_mu[std::size_t(r) * 25]);
+        }
+    }
+  }
+  std::vector<double> d(nu, 0.0);
+  restrict_add(dfull, d);
+  return d;
+}
+
+/// The coupling matrix G (reduced displacement dofs x pressure dofs), G_{r,i} = alpha h^2 int div N_r.
+Eigen::SparseMatrix<double> PoroelasticStepper::Impl::coupling_matrix() const {
+  const auto& uh = unit_hex();
+  std::vector<Eigen::Triplet<double, int>> trip;
+  trip.reserve(np * 24);
+  for (std::size_t i = 0; i < np; ++i) {
+    const std::size_t e = pel[i];
+    const auto n = element_nodes(e);
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) {
+        const Index r = map[3 * n[a] + c];
+        if (r >= 0) trip.emplace_back(int(r), int(i), alpha_h2[e] * uh.div[3 * a + c]);
+      }
+  }
+  Eigen::SparseMatrix<double> gm(static_cast<int>(nu), static_cast<int>(np));
+  gm.setFromTriplets(trip.begin(), trip.end());
+  return gm;
 }
 
 void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
   z.assign(nu + np, 0.0);
   if (mg) {
-    std::vector<double> rfull, zfull;
-    expand(r, rfull);  // r's pressure tail is ignored (expand reads the first nu entries only)
-    mg->apply_preconditioner(rfull, zfull);
-    restrict_add(zfull, z);
+    expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
+    mg->apply_preconditioner(work_u, work_y);
+    restrict_add(work_y, z);
   } else {
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
   }
   if (np == 0) return;
   Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
-  Eigen::VectorXd zp = pic->solve(rp);
+  Eigen::VectorXd zp = pchol ? Eigen::VectorXd(pchol->solve(rp)) : Eigen::VectorXd(pic->solve(rp));
   for (std::size_t i = 0; i < np; ++i) z[nu + i] = zp[Index(i)];
 }
 
@@ -506,10 +580,16 @@ core::SolveStatus PoroelasticStepper::Impl::minres(const std::vector<double>& b,
   if (last_res <= opt.relative_tolerance) return core::SolveStatus::kConverged;
   std::vector<double> v_new(n), z_new;
   for (int it = 1; it <= opt.max_iterations; ++it) {
-    for (auto& zi : z) zi /= gamma;
+#pragma omp parallel for schedule(static)
+    for (Index i = 0; i < Index(n); ++i) z[std::size_t(i)] /= gamma;
     apply(z, az, dt);
     const double delta = dot(az, z);
-    for (std::size_t i = 0; i < n; ++i) v_new[i] = az[i] - (delta / gamma) * v[i] - (gamma / gamma_old) * v_old[i];
+    const double cv = delta / gamma, cvo = gamma / gamma_old;
+#pragma omp parallel for schedule(static)
+    for (Index i = 0; i < Index(n); ++i) {
+      const std::size_t k = std::size_t(i);
+      v_new[k] = az[k] - cv * v[k] - cvo * v_old[k];
+    }
     precondition(v_new, z_new);
     const double gamma_new = std::sqrt(std::max(0.0, dot(z_new, v_new)));
     const double a0 = c * delta - c_old * s * gamma;
@@ -520,8 +600,13 @@ core::SolveStatus PoroelasticStepper::Impl::minres(const std::vector<double>& b,
     s_old = s;
     c = a0 / a1;
     s = gamma_new / a1;
-    for (std::size_t i = 0; i < n; ++i) w_new[i] = (z[i] - a3 * w_old[i] - a2 * w[i]) / a1;
-    for (std::size_t i = 0; i < n; ++i) x[i] += c * eta * w_new[i];
+    const double ce = c * eta;
+#pragma omp parallel for schedule(static)
+    for (Index i = 0; i < Index(n); ++i) {
+      const std::size_t k = std::size_t(i);
+      w_new[k] = (z[k] - a3 * w_old[k] - a2 * w[k]) / a1;
+      x[k] += ce * w_new[k];
+    }
     eta = -s * eta;
     std::swap(w_old, w);
     std::swap(w, w_new);

@@ -17,16 +17,30 @@
 /// with G_{dof,e} = alpha_e * integral over e of div(N_dof), S = diag(V_e / M_e), H the two-point flux
 /// matrix. The symmetric system [K, -G; -G^T, -(S + dt H)] is solved as a whole
 /// (monolithic): by a sparse LDL^T factorisation for small models, or by MINRES with the block-diagonal
-/// preconditioner diag(K^-1 approx, (S + dt H + D)^-1 approx), D_e = alpha_e^2 V_e / (lambda_e + 2 mu_e),
-/// for large ones. The loop-coupled alternative, fixed-stress splitting, contracts by about
-/// (alpha^2/K_dr) / (alpha^2/K_dr + 1/M) per sweep, which is 0.99996 for granulation tissue (K_dr 0.1 MPa,
-/// M 2300 MPa): it does not converge in the soft-callus regime, so it is not used.
+/// preconditioner diag(K'^-1 approx, P^-1) for large ones, where K' is the displacement block stiffened
+/// towards the undrained response (preconditioner_max_poisson) and P approximates the pressure Schur
+/// complement A + G^T K^-1 G (A = S + dt H). The loop-coupled alternative, fixed-stress splitting,
+/// contracts by about (alpha^2/K_dr) / (alpha^2/K_dr + 1/M) per sweep, which is 0.99996 for granulation
+/// tissue (K_dr 0.1 MPa, M 2300 MPa): it does not converge in the soft-callus regime, so it is not used.
 ///
-/// Known limitation (measured): in the soft-callus regime MINRES needs hundreds of iterations, because the
-/// local Schur term D_e overestimates the pressure Schur complement by up to (lambda + 2 mu)_soft / K for
-/// pressure modes confined by stiff struts (~1e-4). On a 0.25 M-unknown plated defect (granulation
-/// tissue) 300 iterations per step reach a relative residual of only 4e-4 .. 8e-5. Large solves therefore
-/// return kNotConverged at tight tolerances; a multilevel pressure Schur approximation is the next step.
+/// Pressure Schur approximation (schur). The local term D_e = alpha_e^2 V_e / (lambda_e + 2 mu_e) (kLocal)
+/// overestimates the Schur complement for pressure modes confined by stiff struts (a soft element
+/// cannot change volume when its nodes are tied to titanium) by up to (lambda + 2 mu)_soft / K_Ti: on the
+/// plated defect MINRES then needs ~700 iterations per step. The default kSparse uses the SIMPLE-type
+/// matrix P = A + c G^T diag(K')^-1 G (a 27-point P0 stencil; a node tied to a strut has a huge K'
+/// diagonal, so confinement is captured), factored exactly by CHOLMOD once per dt. Measured on the day-6
+/// axial Type 2 defect model at 1 mm (0.15 M unknowns, 31 k pressure dofs, factor 6.8 M entries, same
+/// run): 418 iterations to 1e-10 against 1993 for kLocal to 1e-8; each iteration costs ~2x kLocal's
+/// (the triangular solves), so the update is 2-3x faster at equal tolerance. An incomplete Cholesky of
+/// the same matrix (kSparseIncomplete) needs 2.6x more iterations than the exact factor.
+/// Large pressure counts (above sparse_schur_max_pressure_dofs) fall back to kJacobiDiagonal, the
+/// diagonal of the same matrix with an incomplete Cholesky (2x fewer iterations than kLocal).
+///
+/// Tolerance: MINRES stops on the preconditioned residual. With kSparse it tracks the stimulus error
+/// S = gamma/0.0375 + v/0.003 on that model (against a 1e-10 solution): 1e-3 / 1e-4 / 1e-5 / 1e-6 give a
+/// largest |dS| over pore elements of 6.5e-3 / 8.6e-4 / 7.3e-5 / 6.7e-6 and phenotype band fractions within
+/// 0.04 / 0.04 / 0.00 / 0.00 percentage points; with kLocal 1e-4 is off by 2.4e-2 in S and 0.35 points.
+/// The default 1e-4 keeps a factor 10 of margin on the band fractions.
 ///
 /// Expected element data (filled by the defect / evaluate modules from the constituents):
 ///   Biot coefficient    alpha = 1 - K_drained / K_grain,            K_drained = E / (3 (1 - 2 nu))
@@ -62,9 +76,19 @@ enum class PoroMechanicsPreconditioner {
   kJacobi,     ///< diagonal scaling (for comparison; poor at high stiffness contrast)
 };
 
+/// Approximation of the pressure Schur complement A + G^T K^-1 G (A = S + dt H) inside the MINRES
+/// preconditioner; its inverse is applied by a factorisation of the sparse matrix named here.
+enum class PoroSchurApproximation {
+  kLocal,        ///< A + diag(alpha^2 V / (lambda' + 2 mu)), incomplete Cholesky (overestimates confined modes)
+  kJacobiDiagonal,  ///< A + diag(G^T diag(K')^-1 G), incomplete Cholesky: a node tied to a stiff strut has
+                    ///< a huge K' diagonal, so a confined element's term is small
+  kSparse,       ///< A + G^T diag(K')^-1 G (27-point P0 stencil), sparse Cholesky (CHOLMOD) once per dt
+  kSparseIncomplete,  ///< the same matrix, incomplete Cholesky (cheaper to apply, more iterations)
+};
+
 /// Options of the poroelastic solve; validate() throws core::InputError naming the bad field.
 struct PoroelasticOptions {
-  double relative_tolerance = 1e-8;      ///< MINRES: preconditioned residual / preconditioned rhs
+  double relative_tolerance = 1e-4;      ///< MINRES: preconditioned residual / preconditioned rhs (see above)
   int max_iterations = 2000;             ///< MINRES iterations per time step
   FluidVelocity velocity = FluidVelocity::kDarcyFlux;
   ShearStrainDefinition strain = ShearStrainDefinition::kTensor;  ///< octahedral shear variant (fields.hpp)
@@ -77,6 +101,12 @@ struct PoroelasticOptions {
   /// alpha^2 V / (lambda' + 2 mu) following the stiffened lambda'.
   /// Default 0.45: on the test problems it cut MINRES iterations by 1.3-2x against 0 (drained block).
   double preconditioner_max_poisson = 0.45;
+  PoroSchurApproximation schur = PoroSchurApproximation::kSparse;  ///< MINRES pressure block
+  /// kSparse above this many pressure unknowns falls back to kJacobiDiagonal (factor memory and time).
+  std::size_t sparse_schur_max_pressure_dofs = 200000;
+  /// kSparse / kSparseIncomplete: c in A + c G^T diag(K')^-1 G, > 0. diag(K')^-1 underestimates K'^-1
+  /// for smooth modes; on the day-6 defect model c = 4 cut iterations by 1.2x against c = 1 (2 and 8 less).
+  double schur_scale = 4.0;
   /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
   void validate() const;
 };

@@ -291,3 +291,154 @@ TEST(PoroBench, DISABLED_LooseToleranceFieldError) {
   }
 }
 }  // namespace
+
+#include <fstream>
+#include <sstream>
+#include <string>
+namespace {
+/// A poroelastic problem stored by the evaluator's model (binary: nx ny nz (int32), h and origin (double),
+/// then the arrays of PoroelasticProblem in declaration order, each as uint64 count + raw values, ramp
+/// time (double), steps (int32), and per element the fraction of pore sites (float)).
+struct StoredProblem {
+  fem::PoroelasticProblem problem;
+  std::vector<float> pore_fraction;
+};
+
+template <class T>
+bool read_array(std::ifstream& f, std::vector<T>& v) {
+  std::uint64_t n = 0;
+  if (!f.read(reinterpret_cast<char*>(&n), 8)) return false;
+  v.resize(n);
+  return bool(f.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T))));
+}
+
+bool load_problem(const std::string& path, StoredProblem& out) {
+  std::ifstream f(path, std::ios::binary);
+  int dims[3];
+  double hv[4];
+  if (!f.read(reinterpret_cast<char*>(dims), sizeof dims) || !f.read(reinterpret_cast<char*>(hv), sizeof hv))
+    return false;
+  auto& p = out.problem;
+  p.solid.grid = core::Grid3{dims[0], dims[1], dims[2], hv[0], {hv[1], hv[2], hv[3]}};
+  bool ok = read_array(f, p.solid.youngs_MPa) && read_array(f, p.solid.poisson) && read_array(f, p.solid.fixed) &&
+            read_array(f, p.solid.force_N) && read_array(f, p.permeability_mm4_per_Ns) &&
+            read_array(f, p.biot_alpha) && read_array(f, p.storage_per_MPa) && read_array(f, p.porosity) &&
+            read_array(f, p.drained);
+  int steps = 0;
+  ok = ok && f.read(reinterpret_cast<char*>(&p.ramp_time_s), 8) && f.read(reinterpret_cast<char*>(&steps), 4);
+  p.time_steps = steps;
+  return ok && read_array(f, out.pore_fraction);
+}
+
+/// Table 3 bands of S = gamma_oct / 0.0375 + v / 0.003 [mm/s] (mechanobiology.md; upper bounds inclusive):
+/// resorption, mature bone, immature bone, cartilage, fibrous.
+int band_of(double s) {
+  if (s <= 0.01) return 0;
+  if (s <= 0.53) return 1;
+  if (s <= 1.0) return 2;
+  if (s <= 3.0) return 3;
+  return 4;
+}
+
+/// Tolerance / preconditioner study on a stored model (FGS_PORO_PROBLEM=<file>). FGS_PORO_CASES lists
+/// "schur:tolerance" items (schur: local | jacobi | sparse | sparse_ic; uncoupled = sparse with alpha = 0), the first being the reference, e.g.
+/// "sparse:1e-10,local:1e-6,sparse:1e-4". Prints iterations, wall time, the pore elements' band fractions
+/// and the largest |S - S_ref| over pore elements.
+TEST(PoroBench, DISABLED_StoredModelStudy) {
+  const char* path = std::getenv("FGS_PORO_PROBLEM");
+  if (!path) GTEST_SKIP() << "FGS_PORO_PROBLEM not set";
+  StoredProblem sp;
+  ASSERT_TRUE(load_problem(path, sp));
+  const char* cases_env = std::getenv("FGS_PORO_CASES");
+  std::string cases = cases_env ? cases_env : "sparse:1e-10,local:1e-6,sparse:1e-6";
+  std::vector<float> s_ref;
+  std::stringstream ss(cases);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto colon = item.find(':');
+    const std::string name = item.substr(0, colon);
+    fem::PoroelasticOptions opt;
+    opt.linear_solver = fem::PoroLinearSolver::kMinres;
+    opt.schur = (name == "sparse" || name == "uncoupled") ? fem::PoroSchurApproximation::kSparse
+                : name == "sparse_ic" ? fem::PoroSchurApproximation::kSparseIncomplete
+                : name == "jacobi" ? fem::PoroSchurApproximation::kJacobiDiagonal
+                                   : fem::PoroSchurApproximation::kLocal;
+    opt.relative_tolerance = std::atof(item.substr(colon + 1).c_str());
+    opt.max_iterations = 5000;
+    if (const char* w = std::getenv("FGS_PORO_SCHUR_SCALE")) opt.schur_scale = std::atof(w);
+    if (const char* c = std::getenv("FGS_PORO_NUCAP")) opt.preconditioner_max_poisson = std::atof(c);
+    auto prob = sp.problem;
+    if (name == "uncoupled") std::fill(prob.biot_alpha.begin(), prob.biot_alpha.end(), 0.0f);
+    // The ramp of solve_poroelastic (cold start, load-extrapolated guesses), step by step for timings.
+    fem::PoroelasticSolution sol;
+    sol.status = core::SolveStatus::kConverged;
+    const auto t0 = std::chrono::steady_clock::now();
+    fem::PoroelasticStepper st(prob, opt);
+    const double dt = prob.ramp_time_s / prob.time_steps;
+    std::string steps;
+    for (int k = 1; k <= prob.time_steps; ++k) {
+      std::vector<double> gu = st.displacement(), gp = st.pressure();
+      const double sc = k > 1 ? double(k) / double(k - 1) : 0.0;
+      for (auto& v : gu) v *= sc;
+      for (auto& v : gp) v *= sc;
+      const auto ts = std::chrono::steady_clock::now();
+      const auto status = st.step(double(k) / prob.time_steps, dt, &gu, &gp);
+      const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
+      if (status != core::SolveStatus::kConverged) sol.status = status;
+      sol.iterations += st.last_iterations();
+      sol.relative_residual = std::max(sol.relative_residual, st.last_relative_residual());
+      char buf[64];
+      std::snprintf(buf, sizeof buf, " %d it %.2f s;", st.last_iterations(), w);
+      steps += buf;
+    }
+    st.fill_fields(sol);
+    sol.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("  steps:%s\n", steps.c_str());
+    std::array<double, 5> bands{};
+    std::vector<float> s(sol.octahedral_shear_strain.size(), 0.0f);
+    double n = 0, dmax = 0, drel = 0;
+    for (std::size_t e = 0; e < s.size(); ++e) {
+      s[e] = float(sol.octahedral_shear_strain[e] / 0.0375 + sol.fluid_velocity_mm_per_s[e] / 0.003);
+      if (sp.pore_fraction[e] > 0) {
+        bands[std::size_t(band_of(s[e]))] += 1;
+        n += 1;
+        if (!s_ref.empty()) {
+          dmax = std::max(dmax, double(std::abs(s[e] - s_ref[e])));
+          drel = std::max(drel, double(std::abs(s[e] - s_ref[e])) / std::max(1e-3, double(std::abs(s_ref[e]))));
+        }
+      }
+    }
+    std::printf("%-7s tol %.0e: %s, %5d it, %7.2f s, res %.1e | bands %%: resorb %.2f mature %.2f immature %.2f"
+                " cartilage %.2f fibrous %.2f | max |dS| %.2e (rel %.2e)\n",
+                name.c_str(), opt.relative_tolerance, core::to_string(sol.status), sol.iterations, sol.wall_s,
+                sol.relative_residual, 100 * bands[0] / n, 100 * bands[1] / n, 100 * bands[2] / n,
+                100 * bands[3] / n, 100 * bands[4] / n, dmax, drel);
+    std::fflush(stdout);
+    if (s_ref.empty()) s_ref = s;
+  }
+}
+}  // namespace
+
+namespace {
+/// MINRES iterations of the two pressure Schur approximations on the synthetic plated defect (granulation
+/// tissue in the pores and callus, 1 s ramp in 2 steps) at a coarse resolution: the sparse
+/// G^T diag(K')^-1 G block must need under a third of the local block's iterations (measured 77 against
+/// 370 at 2.5 mm, 194 against 2204 at 1.5 mm).
+TEST(PoroBench, SparseSchurBeatsLocalOnPlatedDefect) {
+  const char* hs = std::getenv("FGS_PORO_BENCH_H");
+  const double h = hs ? std::atof(hs) : 2.5;
+  auto prob = defect_model(h, kGranulation);
+  prob.time_steps = 2;
+  fem::PoroelasticOptions local, sparse;
+  local.linear_solver = sparse.linear_solver = fem::PoroLinearSolver::kMinres;
+  local.relative_tolerance = sparse.relative_tolerance = 1e-6;
+  local.schur = fem::PoroSchurApproximation::kLocal;
+  sparse.schur = fem::PoroSchurApproximation::kSparse;
+  const auto a = fem::solve_poroelastic(prob, local), b = fem::solve_poroelastic(prob, sparse);
+  std::printf("[ measured ] plated defect h %.2f mm, %zu unknowns: iterations local %d (%.2f s), sparse %d (%.2f s)\n", h,
+              fem::PoroelasticStepper(prob, sparse).num_unknowns(), a.iterations, a.wall_s, b.iterations, b.wall_s);
+  ASSERT_EQ(a.status, core::SolveStatus::kConverged);
+  ASSERT_EQ(b.status, core::SolveStatus::kConverged);
+  EXPECT_LT(3 * b.iterations, a.iterations);
+}
+}  // namespace

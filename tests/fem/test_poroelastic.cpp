@@ -395,3 +395,64 @@ TEST(PoroelasticSolver, ResultIndependentOfThreadCount) {
 }
 
 }  // namespace
+
+namespace {
+/// Soft, nearly undrained granulation-like tissue in the cubic pores (2 x 2 x 2 elements) of a stiff
+/// titanium-like lattice (1-element struts), drained only at the top: the pressure modes confined by
+/// the struts make the pressure Schur complement nearly A = S + dt H there.
+fem::PoroelasticProblem confined_lattice(int cells) {
+  const int n = 3 * cells + 1;
+  const double h = 0.4;
+  auto prob = block(n, n, n, h, 0.2, 0.167, 0.01, 1.0, 1.0 / 2300.0, 0.8);
+  const auto& g = prob.solid.grid;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const int walls = int(i % 3 == 0) + int(j % 3 == 0) + int(k % 3 == 0);
+        if (walls < 1) continue;  // closed walls: every pore is sealed by the lattice
+        const auto e = g.index(i, j, k);
+        prob.solid.youngs_MPa[e] = 1.0e5f;
+        prob.solid.poisson[e] = 0.3f;
+        prob.permeability_mm4_per_Ns[e] = 0.0f;
+        prob.biot_alpha[e] = 0.0f;
+        prob.storage_per_MPa[e] = 0.0f;
+        prob.porosity[e] = 0.0f;
+      }
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      prob.solid.fixed[node_index(g, i, j, 0)] = 0b111;
+      const auto top = node_index(g, i, j, n);
+      prob.drained[top] = 1;
+      prob.solid.force_N[3 * top + 2] = -0.05;
+      prob.solid.force_N[3 * top + 0] = 0.01;
+    }
+  prob.ramp_time_s = 1.0;
+  prob.time_steps = 2;
+  return prob;
+}
+}  // namespace
+
+TEST(PoroelasticSolver, SparseSchurMinresMatchesDirectInSealedPores) {
+  const auto prob = confined_lattice(3);
+  fem::PoroelasticOptions sparse, direct;
+  sparse.linear_solver = fem::PoroLinearSolver::kMinres;
+  sparse.relative_tolerance = 1e-9;
+  sparse.schur = fem::PoroSchurApproximation::kSparse;
+  direct.linear_solver = fem::PoroLinearSolver::kDirect;
+  const auto b = fem::solve_poroelastic(prob, sparse), d = fem::solve_poroelastic(prob, direct);
+  ASSERT_EQ(b.status, core::SolveStatus::kConverged);
+  ASSERT_EQ(d.status, core::SolveStatus::kConverged);
+  EXPECT_GT(b.iterations, 0);
+  double pmax = 0.0, dp = 0.0, umax = 0.0, du = 0.0;
+  for (std::size_t i = 0; i < d.pressure_MPa.size(); ++i) {
+    pmax = std::max(pmax, std::abs(d.pressure_MPa[i]));
+    dp = std::max(dp, std::abs(d.pressure_MPa[i] - b.pressure_MPa[i]));
+  }
+  for (std::size_t i = 0; i < d.displacement_mm.size(); ++i) {
+    umax = std::max(umax, std::abs(d.displacement_mm[i]));
+    du = std::max(du, std::abs(d.displacement_mm[i] - b.displacement_mm[i]));
+  }
+  EXPECT_GT(pmax, 0.0);
+  EXPECT_LT(dp, 1e-5 * pmax);
+  EXPECT_LT(du, 1e-5 * umax);
+}
