@@ -35,7 +35,8 @@ enum class Preconditioner { kMultigrid, kJacobi };
 
 /// Multigrid cycle: V (one coarse correction per level) or W (two, the second on the remaining
 /// coarse residual; symmetric as well, costlier on the coarse levels). On the defect model W cuts the
-/// PCG iterations by ~30 % (0.5 mm: 78 -> 56) at the same CPU time, so V stays the default.
+/// PCG iterations by 26-34 % (1.0 / 0.5 / 0.4 mm: 38 / 78 / 77 -> 28 / 56 / 51) for 7 / 5 / 20 % less
+/// CPU time (bench/fem/README.md); V stays the default, which the poroelastic solver is tuned with.
 enum class Cycle { kV, kW };
 
 /// Options of the elastic solver; validate() throws core::InputError naming the offending field.

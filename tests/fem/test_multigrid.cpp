@@ -64,8 +64,11 @@ TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
             << "cycle " << int(cycle) << ", block " << block;
         EXPECT_GT(dot(u, bu), 0.0);
         // Eliminated dofs stay 0.
-        for (std::size_t i = 0; i < bu.size(); ++i)
-          if (!s.free_dofs()[i]) ASSERT_EQ(bu[i], 0.0);
+        for (std::size_t i = 0; i < bu.size(); ++i) {
+          if (!s.free_dofs()[i]) {
+            ASSERT_EQ(bu[i], 0.0);
+          }
+        }
       }
     }
 }
