@@ -488,11 +488,13 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
   m.setFromTriplets(trip.begin(), trip.end());
   if (sparse) m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
-  if (schur == PoroSchurApproximation::kSparse) {
+  if (schur == PoroSchurApproximation::kSparse && np > 0) {
     pchol = std::make_unique<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>>();
     pchol->setMode(Eigen::CholmodSupernodalLLt);
     pchol->compute(m);
-  } else {
+    if (pchol->info() != Eigen::Success) pchol.reset();  // not positive definite in floating point
+  }
+  if (!pchol) {
     pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
     pic->compute(m);
   }
