@@ -79,6 +79,7 @@ void PoroelasticOptions::validate() const {
   require(schur_scale > 0.0 && std::isfinite(schur_scale), "schur_scale", std::to_string(schur_scale),
           "must be positive");
   require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
+  multigrid.validate();
 }
 
 struct PoroelasticStepper::Impl {
@@ -439,10 +440,10 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
       d_schur[i] = a * a * vol / (lam_new + 2.0 * mu[e]);
       lam_pc[e] = lam_new;
     }
-    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) mg = std::make_unique<ElasticSolver>(stiff);
+    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) mg = std::make_unique<ElasticSolver>(stiff, opt.multigrid);
   }
   if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !mg) {
-    mg = std::make_unique<ElasticSolver>(prob.solid);
+    mg = std::make_unique<ElasticSolver>(prob.solid, opt.multigrid);
   }
   if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && inv_kdiag.size() != nu) {
     inv_kdiag = stiffness_diagonal(lam);

@@ -52,6 +52,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "fem/elastic_solver.hpp"
 #include "fem/fields.hpp"
 #include "fem/problem.hpp"
 
@@ -95,6 +96,13 @@ struct PoroelasticOptions {
   PoroLinearSolver linear_solver = PoroLinearSolver::kAuto;
   std::size_t direct_max_dofs = 20000;   ///< kAuto switches to MINRES above this many unknowns
   PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
+  /// Hierarchy and cycle of the kMultigrid displacement block (its tolerance and iteration limit are
+  /// unused). Default W-cycle: on the day-6 defect model 83 iterations against 103 (V) at 1e-4, 14 % less wall.
+  SolverOptions multigrid = [] {
+    SolverOptions o;
+    o.cycle = Cycle::kW;
+    return o;
+  }();
   /// MINRES preconditioner only (iterations, not the solution): 0 uses the drained stiffness in the
   /// displacement block; a value in (0, 0.5) stiffens fluid elements towards their undrained bulk modulus
   /// lambda + alpha^2 V / A_ee, capped at this Poisson's ratio, with the pressure block's Schur term

@@ -347,7 +347,8 @@ int band_of(double s) {
 /// Tolerance / preconditioner study on a stored model (FGS_PORO_PROBLEM=<file>). FGS_PORO_CASES lists
 /// "schur:tolerance" items (schur: local | jacobi | sparse | sparse_ic; uncoupled = sparse with alpha = 0), the first being the reference, e.g.
 /// "sparse:1e-10,local:1e-6,sparse:1e-4". Prints iterations, wall time, the pore elements' band fractions
-/// and the largest |S - S_ref| over pore elements.
+/// and the largest |S - S_ref| over pore elements. FGS_PORO_SCHUR_SCALE, FGS_PORO_NUCAP and FGS_PORO_VCYCLE=1
+/// override schur_scale, preconditioner_max_poisson and the W-cycle.
 TEST(PoroBench, DISABLED_StoredModelStudy) {
   const char* path = std::getenv("FGS_PORO_PROBLEM");
   if (!path) GTEST_SKIP() << "FGS_PORO_PROBLEM not set";
@@ -371,6 +372,7 @@ TEST(PoroBench, DISABLED_StoredModelStudy) {
     opt.max_iterations = 5000;
     if (const char* w = std::getenv("FGS_PORO_SCHUR_SCALE")) opt.schur_scale = std::atof(w);
     if (const char* c = std::getenv("FGS_PORO_NUCAP")) opt.preconditioner_max_poisson = std::atof(c);
+    if (std::getenv("FGS_PORO_VCYCLE")) opt.multigrid.cycle = fem::Cycle::kV;
     auto prob = sp.problem;
     if (name == "uncoupled") std::fill(prob.biot_alpha.begin(), prob.biot_alpha.end(), 0.0f);
     // The ramp of solve_poroelastic (cold start, load-extrapolated guesses), step by step for timings.
