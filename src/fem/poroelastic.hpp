@@ -30,8 +30,10 @@
 /// matrix P = A + c G^T diag(K')^-1 G (a 27-point P0 stencil; a node tied to a strut has a huge K'
 /// diagonal, so confinement is captured), factored exactly by CHOLMOD once per dt. Measured on the day-6
 /// axial Type 2 defect model at 1 mm (0.15 M unknowns, 31 k pressure dofs, factor 6.8 M entries, same
-/// run): 418 iterations to 1e-10 against 1993 for kLocal to 1e-8; each iteration costs ~2x kLocal's
-/// (the triangular solves), so the update is 2-3x faster at equal tolerance. An incomplete Cholesky of
+/// run, V-cycle block): 418 iterations to 1e-10 against 1993 for kLocal to 1e-8; each iteration costs
+/// ~2x kLocal's (the triangular solves), so the update is 2-3x faster at equal tolerance. With the
+/// default W-cycle and tolerance 1e-4: 83 iterations, 12.4 s against 121.5 s for the former default
+/// (kLocal, V-cycle, 1e-8) in one run on a loaded 2-core machine (load average 6-8). An incomplete Cholesky of
 /// the same matrix (kSparseIncomplete) needs 2.6x more iterations than the exact factor.
 /// Large pressure counts (above sparse_schur_max_pressure_dofs) fall back to kJacobiDiagonal, the
 /// diagonal of the same matrix with an incomplete Cholesky (2x fewer iterations than kLocal).
