@@ -15,7 +15,7 @@
 //
 // Usage: bench_defect [--design designs/radial_type1.toml] [--defect designs/defects/ovine_femur_30mm.toml]
 //        [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 20000] [--no-jacobi] [--no-mg]
-//        [--degree D] [--range R] [--coarse N] [--block F] [--wcycle] [--baseline] [--repeat N]
+//        [--degree D] [--range R] [--coarse N] [--block F] [--block-level L] [--wcycle] [--baseline] [--repeat N]
 // Sample (from the repository root):
 //   OMP_WAIT_POLICY=passive build/bench/fem/bench_defect --h 1.0,0.5 --threads 2
 #include <malloc.h>
@@ -126,6 +126,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--degree") && has) opt.smoother_degree = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--range") && has) opt.smoother_range = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--coarse") && has) opt.coarse_max_dofs = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--block-level") && has) opt.stiff_block_level = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--block") && has) opt.stiff_block_fraction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--repeat") && has) repeat = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;

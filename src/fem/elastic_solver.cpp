@@ -607,6 +607,7 @@ void SolverOptions::validate() const {
   if (!(stiff_block_fraction >= 0.0 && stiff_block_fraction <= 1.0))
     fail("stiff_block_fraction", stiff_block_fraction, "must be in [0, 1]");
   if (cycle != Cycle::kV && cycle != Cycle::kW) fail("cycle", double(int(cycle)), "must be kV or kW");
+  if (stiff_block_level < 0) fail("stiff_block_level", stiff_block_level, "must be >= 0");
   if (!(stiff_block_max_share > 0.0 && stiff_block_max_share <= 1.0))
     fail("stiff_block_max_share", stiff_block_max_share, "must be in (0, 1]");
 }
@@ -722,7 +723,7 @@ struct ElasticSolver::Impl {
   std::vector<std::uint32_t> blk_dofs, blk_elems;
   std::vector<std::int32_t> blk_index;
   std::unique_ptr<Cholmod> blk;
-  std::size_t blk_bytes = 0;
+  std::size_t blk_bytes = 0, blk_level = 0;
   mutable Eigen::VectorXd blk_r, blk_x;
 
   void build(const ElasticProblem& pb) {
@@ -811,20 +812,32 @@ struct ElasticSolver::Impl {
     cb.resize(m), cx.resize(m);
   }
 
-  // The stiff-body block of the fine level (see SolverOptions::stiff_block_fraction).
+  // The stiff-body block (see SolverOptions::stiff_block_fraction) on level blk_level: stiff fine
+  // nodes touch a stiff element; a coarse node is stiff if it interpolates onto a stiff finer node.
   void build_stiff_block(const ElasticProblem& pb) {
-    const Level& L = levels[0];
-    if (!(opt.stiff_block_fraction > 0.0) || levels.size() < 2 || L.elems.empty()) return;
+    const Level& F = levels[0];
+    if (!(opt.stiff_block_fraction > 0.0) || F.elems.empty()) return;
+    blk_level = std::size_t(opt.stiff_block_level);
+    if (blk_level + 1 >= levels.size()) return;  // not on the coarsest level (solved exactly anyway)
     float emax = 0.0f;
-    for (std::uint32_t e : L.elems) emax = std::max(emax, pb.youngs_MPa[e]);
+    for (std::uint32_t e : F.elems) emax = std::max(emax, pb.youngs_MPa[e]);
     const float threshold = float(opt.stiff_block_fraction) * emax;
-    std::vector<std::uint8_t> stiff_node(L.nnodes, 0);
+    std::vector<std::uint8_t> stiff_node(F.nnodes, 0);
     std::uint32_t nodes[8];
-    for (std::size_t p = 0; p < L.elems.size(); ++p)
-      if (pb.youngs_MPa[L.elems[p]] >= threshold) {
-        L.element_nodes(p, nodes);
+    for (std::size_t p = 0; p < F.elems.size(); ++p)
+      if (pb.youngs_MPa[F.elems[p]] >= threshold) {
+        F.element_nodes(p, nodes);
         for (int a = 0; a < 8; ++a) stiff_node[nodes[a]] = 1;
       }
+    for (std::size_t l = 0; l < blk_level; ++l) {
+      const Level& A = levels[l];
+      std::vector<std::uint8_t> coarse(levels[l + 1].nnodes, 0);
+      for (std::size_t m = 0; m < coarse.size(); ++m)
+        for (std::uint32_t q = A.r_ptr[m]; q < A.r_ptr[m + 1] && !coarse[m]; ++q)
+          coarse[m] = A.r_w[q] != 0.0f && stiff_node[A.r_col[q]];
+      stiff_node = std::move(coarse);
+    }
+    const Level& L = levels[blk_level];
     blk_index.assign(L.ndof, -1);
     for (std::size_t n = 0; n < L.nnodes; ++n)
       if (stiff_node[n])
@@ -849,7 +862,7 @@ struct ElasticSolver::Impl {
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(blk_elems.size() * 300);
     for (std::uint32_t p : blk_elems) {
-      const Matrix24 ke = fine_element_matrix(L, p);
+      const Matrix24 ke = L.matrix_free ? fine_element_matrix(L, p) : Matrix24(Eigen::Map<const Matrix24>(&L.ke[576 * std::size_t(p)]));
       L.element_nodes(p, nodes);
       std::array<std::int32_t, 24> id;
       for (int a = 0; a < 8; ++a)
@@ -876,25 +889,34 @@ struct ElasticSolver::Impl {
     blk_r.resize(std::int64_t(m)), blk_x.resize(std::int64_t(m));
   }
 
-  // Fine level: x += R^T A_BB^-1 R (b - A x) on the stiff-body block (exact block solve).
+  // On level blk_level: x += R^T A_BB^-1 R (b - A x) on the stiff-body block (exact block solve).
   void stiff_block_correct() const {
     if (!blk) return;
-    const Level& L = levels[0];
+    const Level& L = levels[blk_level];
     const double* k48 = stacked_unit().data();
     const auto off = node_offsets(L.nx1, L.ny1);
     for (std::size_t i = 0; i < blk_dofs.size(); ++i) blk_r[std::int64_t(i)] = L.b[blk_dofs[i]];
+    std::uint32_t nodes[8];
     for (std::uint32_t p : blk_elems) {  // blk_r -= (A x) on the block rows
       double xe[24], t[48];
-      const std::size_t n0 = L.base[p];
+      L.element_nodes(p, nodes);
       for (int a = 0; a < 8; ++a)
-        for (int c = 0; c < 3; ++c) xe[3 * a + c] = L.x[3 * (n0 + off[a]) + std::size_t(c)];
-      for (int r = 0; r < 48; ++r) t[r] = 0.0;
-      for (int c = 0; c < 24; ++c)
-        for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * xe[c];
+        for (int c = 0; c < 3; ++c) xe[3 * a + c] = L.x[3 * std::size_t(nodes[a]) + std::size_t(c)];
+      if (L.matrix_free) {
+        for (int r = 0; r < 48; ++r) t[r] = 0.0;
+        for (int c = 0; c < 24; ++c)
+          for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * xe[c];
+        for (int r = 0; r < 24; ++r) t[r] = L.hlam[p] * t[r] + L.hmu[p] * t[24 + r];
+      } else {
+        const double* k = &L.ke[576 * std::size_t(p)];
+        for (int r = 0; r < 24; ++r) t[r] = 0.0;
+        for (int c = 0; c < 24; ++c)
+          for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * xe[c];
+      }
       for (int a = 0; a < 8; ++a)
         for (int c = 0; c < 3; ++c) {
-          const std::int32_t q = blk_index[3 * (n0 + off[a]) + std::size_t(c)];
-          if (q >= 0) blk_r[q] -= L.hlam[p] * t[3 * a + c] + L.hmu[p] * t[24 + 3 * a + c];
+          const std::int32_t q = blk_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
+          if (q >= 0) blk_r[q] -= t[3 * a + c];
         }
     }
     blk_x = blk->solve(blk_r);
@@ -945,7 +967,7 @@ struct ElasticSolver::Impl {
       return;
     }
     chebyshev(l, true);
-    if (l == 0) stiff_block_correct();
+    if (blk && l == blk_level) stiff_block_correct();
     level_apply(L, L.x, L.t, nt);
     axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
     const Level& C = levels[l + 1];
@@ -964,7 +986,7 @@ struct ElasticSolver::Impl {
       C.b = C.bs;
     }
     prolong_add(L, C, C.x, L.x, nt);
-    if (l == 0) stiff_block_correct();
+    if (blk && l == blk_level) stiff_block_correct();
     chebyshev(l, false);
   }
 

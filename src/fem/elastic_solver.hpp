@@ -11,9 +11,9 @@
 /// Galerkin product P^T A P, stored as one dense 24 x 24 matrix per coarse element (a coarse cell with
 /// one copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
-/// On the fine level an optional stiff-body block (the dofs around the stiffest elements, e.g. a steel
-/// plate and screws) is solved exactly between the Chebyshev smoother and the coarse correction, in
-/// mirrored order after it, so the V-cycle stays symmetric positive definite.
+/// On one level (the fine one by default) an optional stiff-body block (the dofs around the stiffest
+/// elements, e.g. a steel plate and screws) is solved exactly between the Chebyshev smoother and the
+/// coarse correction, in mirrored order after it, so the cycle stays symmetric positive definite.
 ///
 /// Eliminated dofs: every fixed component and every component of a node that touches no active element
 /// (youngs_MPa > 0). They stay exactly 0 in the solution; forces applied there are ignored (reactions).
@@ -53,10 +53,15 @@ struct SolverOptions {
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate
   /// and its screws) whose bending the coarse trilinear spaces represent poorly. 0 disables it (the
-  /// default: on the defect model its factor costs more than the iterations it saves); in [0, 1].
+  /// default: on the defect model at 0.5 mm it cuts the iterations 78 -> 38 on the fine level, but its
+  /// factor costs more than that saves; on coarse level 2, 78 -> 63 for ~10 % less CPU); in [0, 1].
   double stiff_block_fraction = 0.0;
-  /// The block is skipped when it would hold more than this fraction of the free dofs, in (0, 1].
+  /// The block is skipped when it would hold more than this fraction of its level's free dofs, in (0, 1].
   double stiff_block_max_share = 0.25;
+  /// Multigrid level of the block: 0 = the fine grid; l > 0 = the l-th coarse level, whose stiff nodes
+  /// are those interpolating onto stiff finer ones (a block 8^l times smaller). >= 0; no block on the
+  /// coarsest level (solved exactly anyway).
+  int stiff_block_level = 0;
   void validate() const;
 };
 

@@ -38,20 +38,23 @@ ElasticProblem plated(double h) {
   return synthetic::make_plated_bone(mo);
 }
 
-SolverOptions variant(Cycle cycle, double block) {
+SolverOptions variant(Cycle cycle, double block, int block_level = 0) {
   SolverOptions o;
   o.relative_tolerance = 1e-10;
   o.coarse_max_dofs = 500;
   o.cycle = cycle;
   o.stiff_block_fraction = block;
+  o.stiff_block_level = block_level;
+  if (block_level > 0) o.stiff_block_max_share = 1.0;  // at 2 mm the plate is a large share of level 1
   return o;
 }
 
 TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
   const ElasticProblem p = plated(2.0);
   for (Cycle cycle : {Cycle::kV, Cycle::kW})
-    for (double block : {0.0, 0.9}) {
-      const ElasticSolver s(p, variant(cycle, block));
+    for (double block : {0.0, 0.9, 1.9}) {  // 1.9: the block on the first coarse level
+      const int level = block > 1.0 ? 1 : 0;
+      const ElasticSolver s(p, variant(cycle, level ? block - 1.0 : block, level));
       ASSERT_GE(s.levels(), 3);
       EXPECT_EQ(s.stiff_block_dofs() > 0, block > 0.0);
       std::vector<double> bu, bv;
@@ -78,7 +81,8 @@ TEST(Multigrid, VariantsAgreeAndStrongerOnesNeedFewerIterations) {
   const ElasticSolution v = solve_elastic(p, variant(Cycle::kV, 0.0));
   const ElasticSolution w = solve_elastic(p, variant(Cycle::kW, 0.0));
   const ElasticSolution vb = solve_elastic(p, variant(Cycle::kV, 0.9));
-  for (const auto* s : {&v, &w, &vb}) {
+  const ElasticSolution vb1 = solve_elastic(p, variant(Cycle::kV, 0.9, 1));
+  for (const auto* s : {&v, &w, &vb, &vb1}) {
     ASSERT_EQ(s->status, core::SolveStatus::kConverged);
     EXPECT_LT(s->relative_residual, 1e-9);
     std::vector<double> d = s->displacement_mm;
@@ -90,6 +94,9 @@ TEST(Multigrid, VariantsAgreeAndStrongerOnesNeedFewerIterations) {
   // bench_elastic at 1 mm: 78 -> 25 iterations).
   EXPECT_GT(vb.stiff_block_dofs, 0u);
   EXPECT_LT(vb.iterations, v.iterations);
+  EXPECT_GT(vb1.stiff_block_dofs, 0u);
+  EXPECT_LT(vb1.stiff_block_dofs, vb.stiff_block_dofs);
+  EXPECT_LE(vb1.iterations, v.iterations);
 }
 
 TEST(Multigrid, StiffBlockIsSkippedWhenTooLarge) {
@@ -118,11 +125,14 @@ TEST(Multigrid, OptionsValidated) {
   o = SolverOptions{};
   o.stiff_block_max_share = 0.0;
   EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+  o = SolverOptions{};
+  o.stiff_block_level = -1;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
 }
 
 TEST(Multigrid, WCycleAndBlockIndependentOfThreadCount) {
   const ElasticProblem p = plated(2.0);
-  SolverOptions o = variant(Cycle::kW, 0.9);
+  SolverOptions o = variant(Cycle::kW, 0.9, 1);
   o.threads = 1;
   const ElasticSolution a = solve_elastic(p, o);
   o.threads = 2;
