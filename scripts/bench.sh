@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Build and run every benchmark; raw output goes to bench/results/latest.txt (one section per bench).
-#   scripts/bench.sh            generate, elastic FE (1.0 and 0.5 mm), ABM, search, 60-day evaluation
+#   scripts/bench.sh            generate, elastic FE (synthetic and real model, 1.0 and 0.5 mm), ABM, search,
+#                               60-day evaluation
 #   scripts/bench.sh --full     also the 150-day evaluation of a paper design
 # Timings are only comparable within one run on one machine: each bench reports ratios against a
 # baseline measured in the same run (Jacobi-PCG for the FE solver, sampling for the search).
@@ -19,6 +20,8 @@ out=bench/results/latest.txt
   build/bench/generate/bench_generate --threads 2 --repeat 3
   echo "## elastic FE: multigrid vs Jacobi PCG, synthetic plated model"
   build/bench/fem/bench_elastic --h 1.0,0.5 --threads 2
+  echo "## elastic FE, real defect model: multigrid (V, W) vs Jacobi PCG, 1.0 and 0.5 mm"
+  build/bench/fem/bench_defect --h 1.0,0.5 --threads 2 --baseline --wcycle --jacobi-max 20000
   echo "## ABM: 60 days on the defect lattice (cells only, fixed stimulus)"
   build/bench/abm/bench_abm_defect designs/axial_uniform.toml designs/defects/ovine_femur_30mm.toml 60 10
   echo "## search: epsilon-constraint vs random / LHS at equal budget"

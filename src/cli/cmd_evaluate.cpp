@@ -39,7 +39,7 @@ struct EvaluateOptions {
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
-  std::string stimulus = "elastic";
+  std::string stimulus = "poroelastic";
   int checkpoint_every = 10;
   std::vector<int> vti_days;
   bool fresh = false;
@@ -108,8 +108,8 @@ int run_evaluate(const CommonOptions& common) {
   ro.elastic.threads = common.threads;
   ro.poro.strain = opt.strain == "engineering" ? fem::ShearStrainDefinition::kEngineering
                                                : fem::ShearStrainDefinition::kTensor;
-  ro.stimulus = opt.stimulus == "poroelastic" ? evaluate::StimulusModel::kPoroelastic
-                                              : evaluate::StimulusModel::kElasticDrained;
+  ro.fidelity.stimulus = opt.stimulus == "poroelastic" ? evaluate::StimulusModel::kPoroelastic
+                                                       : evaluate::StimulusModel::kElasticDrained;
   ro.poro.velocity = opt.velocity == "seepage" ? fem::FluidVelocity::kSeepage : fem::FluidVelocity::kDarcyFlux;
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
@@ -276,7 +276,7 @@ const bool registered = register_command(
            ->check(CLI::IsMember({"tensor", "engineering"}))->capture_default_str();
        app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
            ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
-       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: elastic (drained, v = 0) or poroelastic")
+       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0, ~5x cheaper)")
            ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
        app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
            ->check(CLI::Range(0, 10000))->capture_default_str();

@@ -16,6 +16,18 @@ struct DefectSpec;
 
 namespace fgs::evaluate {
 
+/// Which FE model gives the stimulus each update day.
+enum class StimulusModel {
+  /// Biot poroelastic solve over the load ramp: octahedral shear strain and fluid velocity (the
+  /// paper's model; ~5-12 s an update at 1 mm elements on 2 cores).
+  kPoroelastic,
+  /// Linear elastic solve with the drained tissue properties: octahedral shear strain only (v = 0),
+  /// ~1 s an update. Cheaper but not the same model: inside the pores the tissue drains at the pore
+  /// scale, the fluid term is large, and the drained stimulus puts most pore elements in the
+  /// resorption band (README, "Stimulus"). A quick search fidelity, not a substitute for the paper's.
+  kElasticDrained,
+};
+
 /// How expensive an evaluation is. Search calls the reduced horizon hundreds of times.
 struct Fidelity {
   int horizon_days = 150;        ///< days simulated (0: day-0 stress only)
@@ -24,7 +36,11 @@ struct Fidelity {
   int fe_update_every_days = 3;  ///< FE re-solved every N days ...
   int first_fe_update_day = 6;   ///< ... from this day on; stimulus held in between
   std::uint64_t seed = 1;        ///< ABM random seed
+  StimulusModel stimulus = StimulusModel::kPoroelastic;  ///< FE model of the mechanical stimulus
 };
+
+/// "poroelastic" or "elastic" (the names study files and the command line use).
+const char* to_string(StimulusModel model);
 
 /// Progress callback: one human-readable line (day, ingrowth so far, time left).
 using ProgressFn = std::function<void(const std::string&)>;

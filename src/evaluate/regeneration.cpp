@@ -135,12 +135,12 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   const defect::DefectModel& model = c.model;
   const Fidelity& fid = opt.fidelity;
   if (std::abs(fid.lattice_mm - model.lattice.h) > 1e-9)
-    throw core::InputError("evaluation options", "lattice_mm", std::to_string(fid.lattice_mm),
+    throw core::InputError("evaluation options", "lattice_mm", core::format_number(fid.lattice_mm),
                            "must equal the defect's mesh.lattice_mm (" + std::to_string(model.lattice.h) + ")");
   const double ratio = fid.fe_element_mm / model.lattice.h;
   const int k = int(std::lround(ratio));
   if (std::abs(ratio - k) > 1e-6 || model.spec.mesh.grid_multiple % k != 0)
-    throw core::InputError("evaluation options", "fe_element_mm", std::to_string(fid.fe_element_mm),
+    throw core::InputError("evaluation options", "fe_element_mm", core::format_number(fid.fe_element_mm),
                            "must be lattice_mm times a divisor of the defect's mesh.grid_multiple");
 
   RegenerationRun run;
@@ -206,7 +206,10 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     cells.restore_state(r->cells);
     history.assign(r->history.begin(), r->history.end());
     stimulus = r->stimulus;
+    // The iterative solves stop at a tolerance, so their result depends on the warm start: restore it
+    // whole, or a resumed run would part from the uninterrupted one at the next update.
     last.displacement_mm = r->last_displacement_mm;
+    last.pressure_MPa = r->last_pressure_MPa;
     have_last = r->have_last;
     const double setup_s = run.setup_s;
     run = r->run;
@@ -221,6 +224,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     st.history.assign(history.begin(), history.end());
     st.stimulus = stimulus;
     st.last_displacement_mm = last.displacement_mm;
+    st.last_pressure_MPa = last.pressure_MPa;
     st.have_last = have_last;
     st.run = run;
     checkpoints.save(st);
@@ -238,7 +242,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       std::vector<float> gamma, velocity;
       std::vector<double> displacement;
       fem::ElasticProblem solid;
-      if (opt.stimulus == StimulusModel::kPoroelastic) {
+      if (fid.stimulus == StimulusModel::kPoroelastic) {
         const fem::PoroelasticProblem problem =
             defect::make_poroelastic_problem(model, k, avg, opt.ramp_time_s, opt.ramp_steps);
         fem::PoroelasticSolution sol = solve_poroelastic(problem, opt.poro, have_last ? &last : nullptr);
@@ -315,6 +319,10 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   }
   run.evaluation.wall_time_s = since(t_start);
   return run;
+}
+
+const char* to_string(StimulusModel model) {
+  return model == StimulusModel::kPoroelastic ? "poroelastic" : "elastic";
 }
 
 Evaluation evaluate_design(const geometry::Design& design, const defect::DefectSpec& defect,

@@ -19,24 +19,12 @@
 
 namespace fgs::evaluate {
 
-/// Which FE model gives the stimulus each update day.
-enum class StimulusModel {
-  /// Biot poroelastic solve over the load ramp: octahedral shear strain and fluid velocity.
-  kPoroelastic,
-  /// Linear elastic solve with the drained tissue properties: octahedral shear strain only (v = 0).
-  /// The soft callus is nearly undrained over a 1 s ramp (consolidation time ~5e4 s), so the fluid
-  /// term of S is small there; this is the fast path while the poroelastic solve is too slow for
-  /// ~50 updates a run on the full model (see README, "Regeneration model").
-  kElasticDrained,
-};
-
 /// Everything an evaluation can be tuned by beyond its fidelity; defaults are the documented model.
 struct RegenerationOptions {
   Fidelity fidelity;
   abm::AbmOptions abm;                ///< rates and rule options (abm.seed is set from fidelity.seed)
   fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
   fem::SolverOptions elastic;         ///< day-0 stress solve and the elastic stimulus solves
-  StimulusModel stimulus = StimulusModel::kElasticDrained;
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
   int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
@@ -88,6 +76,7 @@ struct RegenerationState {
   std::vector<defect::ElementProperties> history;   ///< moving-average window, oldest first
   std::vector<float> stimulus;                      ///< per element (empty before the first update)
   std::vector<double> last_displacement_mm;         ///< warm start of the next FE solve
+  std::vector<double> last_pressure_MPa;            ///< ... and its pore pressure (poroelastic; per element)
   bool have_last = false;
   RegenerationRun run;                              ///< records up to `day`
 };

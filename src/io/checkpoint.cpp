@@ -9,7 +9,7 @@ namespace fgs::io {
 
 namespace {
 
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '1'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '2'};
 
 class Writer {
  public:
@@ -100,6 +100,7 @@ std::string encode_checkpoint(const evaluate::RegenerationState& s, const std::s
   for (const auto& p : s.history) put_props(w, p);
   w.vec(s.stimulus);
   w.vec(s.last_displacement_mm);
+  w.vec(s.last_pressure_MPa);
   w.pod(std::uint8_t(s.have_last));
   const auto& run = s.run;
   const auto& ev = run.evaluation;
@@ -138,6 +139,7 @@ std::optional<evaluate::RegenerationState> decode_checkpoint(const std::string& 
     for (std::uint64_t i = 0; i < nh; ++i) s.history.push_back(get_props(r));
     s.stimulus = r.vec<float>();
     s.last_displacement_mm = r.vec<double>();
+    s.last_pressure_MPa = r.vec<double>();
     s.have_last = r.pod<std::uint8_t>() != 0;
     auto& run = s.run;
     auto& ev = run.evaluation;

@@ -140,6 +140,8 @@ StudyFidelity read_fidelity(const StrictTable& t) {
       static_cast<int>(t.integer_or("fe_update_every_days", fd.fe_update_every_days, {1, 1000}));
   fd.first_fe_update_day =
       static_cast<int>(t.integer_or("first_fe_update_day", fd.first_fe_update_day, {0, 1000}));
+  if (t.has("stimulus"))
+    fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
   const double ratio = fd.fe_element_mm / fd.lattice_mm;
   if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio)
     t.fail("fe_element_mm", format_number(fd.fe_element_mm), "an integer multiple of lattice_mm");
@@ -408,7 +410,8 @@ std::string fidelity_text(const StudyFidelity& f) {
                   " fe_element_mm=" + format_number(d.fe_element_mm) +
                   " lattice_mm=" + format_number(d.lattice_mm) +
                   " fe_update_every_days=" + std::to_string(d.fe_update_every_days) +
-                  " first_fe_update_day=" + std::to_string(d.first_fe_update_day) + " seeds=";
+                  " first_fe_update_day=" + std::to_string(d.first_fe_update_day) +
+                  " stimulus=" + evaluate::to_string(d.stimulus) + " seeds=";
   for (auto s : f.seeds) t += std::to_string(s) + ",";
   return t;
 }
@@ -561,7 +564,8 @@ nlohmann::json fidelity_json(const StudyFidelity& f) {
   const auto& d = f.fidelity;
   return {{"horizon_days", d.horizon_days},           {"fe_element_mm", d.fe_element_mm},
           {"lattice_mm", d.lattice_mm},               {"fe_update_every_days", d.fe_update_every_days},
-          {"first_fe_update_day", d.first_fe_update_day}, {"seeds", f.seeds}};
+          {"first_fe_update_day", d.first_fe_update_day}, {"stimulus", evaluate::to_string(d.stimulus)},
+          {"seeds", f.seeds}};
 }
 
 std::string history_csv(const Study& s, const search::Problem& p,

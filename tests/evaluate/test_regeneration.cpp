@@ -54,6 +54,9 @@ evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
   o.fidelity.first_fe_update_day = 3;
   o.fidelity.seed = seed;
   o.snapshot_days = {0, 9};
+  // The iterative poroelastic solver of full-size runs (its result depends on the warm start, which
+  // the checkpoint test relies on), not the direct one the tiny size would get by default.
+  o.poro.linear_solver = fem::PoroLinearSolver::kMinres;
   return o;
 }
 
@@ -90,6 +93,21 @@ TEST(Regeneration, TinyCoupledRunKeepsItsBooks) {
   EXPECT_EQ(run.snapshots[1].codes.size(), std::size_t(run.snapshots[1].width) * run.snapshots[1].height);
 }
 
+TEST(Regeneration, BothStimulusModelsRunAndDifferByTheFluidTerm) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  auto drained_options = tiny_options(1);
+  drained_options.fidelity.stimulus = evaluate::StimulusModel::kElasticDrained;
+  const auto poro = evaluate::run_regeneration(c, tiny_options(1));
+  const auto drained = evaluate::run_regeneration(c, drained_options);
+  ASSERT_EQ(drained.fe_solves, 3);
+  // Same seed, same day-0 state: the stimulus of the first update is where the models part.
+  EXPECT_GT(poro.days[3].mean_stimulus_pores, 0.0);
+  EXPECT_GT(drained.days[3].mean_stimulus_pores, 0.0);
+  EXPECT_NE(poro.days[3].mean_stimulus_pores, drained.days[3].mean_stimulus_pores);
+  EXPECT_EQ(poro.days[2].cells, drained.days[2].cells);
+}
+
 TEST(Regeneration, SameSeedSameNumbersOtherSeedOtherCells) {
   const auto& c = tiny_case();
   ASSERT_TRUE(c.feasible);
@@ -120,12 +138,13 @@ TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
   evaluate::CheckpointHooks save;
   save.every_days = 4;
   save.save = [&](const evaluate::RegenerationState& s) { saved.push_back(s); };
-  const auto whole = evaluate::run_regeneration(c, tiny_options(3), {}, save);
+  const auto options = tiny_options(3);
+  const auto whole = evaluate::run_regeneration(c, options, {}, save);
   ASSERT_EQ(saved.size(), 2u);  // days 4 and 8
   EXPECT_EQ(saved[0].day, 4);
   evaluate::CheckpointHooks resume;
   resume.resume = &saved[0];
-  const auto resumed = evaluate::run_regeneration(c, tiny_options(3), {}, resume);
+  const auto resumed = evaluate::run_regeneration(c, options, {}, resume);
   EXPECT_EQ(resumed.evaluation.ingrowth_percent, whole.evaluation.ingrowth_percent);
   ASSERT_EQ(resumed.days.size(), whole.days.size());
   for (std::size_t d = 0; d < whole.days.size(); ++d) {

@@ -21,6 +21,7 @@ RegenerationState sample_state() {
   s.history = {p, p};
   s.stimulus = {0.5f, 3.5f};
   s.last_displacement_mm = {1e-3, -2e-3, 0.0};
+  s.last_pressure_MPa = {0.25, -1e-3};
   s.have_last = true;
   s.run.evaluation.ingrowth_percent = {0.0, 0.5, 1.25};
   s.run.evaluation.immature_percent = {0.0, 0.0, 0.1};
@@ -46,6 +47,7 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->history[1].grid.nx, 2);
   EXPECT_EQ(back->stimulus, s.stimulus);
   EXPECT_EQ(back->last_displacement_mm, s.last_displacement_mm);
+  EXPECT_EQ(back->last_pressure_MPa, s.last_pressure_MPa);
   EXPECT_TRUE(back->have_last);
   EXPECT_EQ(back->run.evaluation.ingrowth_percent, s.run.evaluation.ingrowth_percent);
   EXPECT_EQ(back->run.evaluation.peak_von_mises_MPa, 123.5);
