@@ -29,6 +29,7 @@ out=bench/results/latest.txt
   if [ $full = 1 ]; then
     echo "## evaluate: 60- and 150-day evaluations of axial Type 2 (time split, peak RSS)"
     bench/evaluate/bench_evaluate.sh designs/axial_type2.toml elastic 60 150
+    bench/evaluate/bench_evaluate.sh designs/axial_type2.toml poroelastic 60 150
   else
     echo "## evaluate: 60-day evaluation of axial Type 2 (time split, peak RSS)"
     bench/evaluate/bench_evaluate.sh designs/axial_type2.toml elastic 60

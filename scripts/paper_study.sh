@@ -7,7 +7,8 @@
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold (build it first: scripts/build.sh).
 # Run folders go to $STUDY_DIR (default results/paper-runs, not committed); a run whose result file
 # already exists is skipped, so an interrupted study resumes where it stopped. Runs are sequential
-# (each one uses every core). On 2 cores the whole study takes about 45-60 minutes.
+# (each one uses every core), except the poroelastic runs (two at a time). On 2 cores the drained part
+# takes about 45-60 minutes, the six poroelastic 150-day runs about 45-70 minutes more.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN="${FGS_BIN:-build/src/cli/fgscaffold}"
@@ -35,7 +36,7 @@ if [ "${1:-all}" != "tables" ]; then
           > "$S/logs/stress_${X}_h$H.log" 2>&1
     done
   done
-  # 2-3. 150-day regeneration (defaults: 1.0 mm FE elements, drained-elastic stimulus, seed 1) of the
+  # 2-3. 150-day regeneration (1.0 mm FE elements, drained-elastic stimulus, seed 1) of the
   # six paper designs and the extra horizon designs. The progress log (one line a day with the elapsed
   # time of the day loop) is kept: the time per horizon is read from it.
   for X in "${PAPER[@]}" "${HORIZON[@]}"; do
@@ -45,12 +46,25 @@ if [ "${1:-all}" != "tables" ]; then
         { echo "generate $X failed (see $S/logs/gen_$X.log); skipped" >&2; continue; }
     fi
     [ -f "$S/eval/$X/evaluation.json" ] ||
-      "$BIN" evaluate "$F" --days 150 --out "$S/eval/$X" > "$S/logs/eval_$X.log" 2>&1
+      "$BIN" evaluate "$F" --days 150 --stimulus elastic --out "$S/eval/$X" > "$S/logs/eval_$X.log" 2>&1
   done
+  # 4. The six paper designs for 150 days with the poroelastic stimulus (the default; 49 updates of
+  # ~5-12 s each). Two at a time on one thread each: the cells' day is single-threaded in part.
+  mkdir -p "$S/poro"
+  poro_lane() {
+    for X in "$@"; do
+      [ -f "$S/poro/$X/evaluation.json" ] ||
+        "$BIN" evaluate "designs/$X.toml" --days 150 --stimulus poroelastic --threads 1 --out "$S/poro/$X" \
+          > "$S/logs/poro_$X.log" 2>&1
+    done
+  }
+  poro_lane axial_type2 axial_type1 radial_type1 &
+  poro_lane axial_uniform radial_uniform radial_type2 &
+  wait
   # Sensitivity: the public code's engineering shear strain in the octahedral strain (90 days).
   mkdir -p "$S/sens"
   [ -f "$S/sens/axial_uniform_engineering/evaluation.json" ] ||
-    "$BIN" evaluate designs/axial_uniform.toml --days 90 --strain engineering \
+    "$BIN" evaluate designs/axial_uniform.toml --days 90 --strain engineering --stimulus elastic \
       --out "$S/sens/axial_uniform_engineering" > "$S/logs/sens_axial_uniform_engineering.log" 2>&1
   # Sensitivity: the poroelastic stimulus (with the fluid term) for 30 days (9 FE updates, ~8 min).
   [ -f "$S/sens/axial_type2_poroelastic_d30/evaluation.json" ] ||
@@ -93,4 +107,17 @@ for X in axial_uniform_engineering axial_type2_poroelastic_d30; do
   [ -f "$S/sens/$X/timeseries.csv" ] && cp "$S/sens/$X/timeseries.csv" "$OUT/sens_${X}_timeseries.csv"
 done
 python3 "$T" curves "${paper_dirs[@]}" --svg "$OUT/ingrowth_paper_designs.svg"
+poro_dirs=(); for X in "${PAPER[@]}"; do [ -f "$S/poro/$X/evaluation.json" ] && poro_dirs+=("$S/poro/$X"); done
+if [ ${#poro_dirs[@]} -gt 0 ]; then
+  echo "poroelastic stimulus:"
+  python3 "$T" ingrowth "${poro_dirs[@]}" --csv "$OUT/ingrowth_poroelastic.csv"
+  python3 "$T" bands "${poro_dirs[@]}" --csv "$OUT/stimulus_bands_poroelastic.csv"
+  python3 "$T" curves "${poro_dirs[@]}" --svg "$OUT/ingrowth_paper_designs_poroelastic.svg"
+  for d in "${poro_dirs[@]}"; do
+    X=$(basename "$d")
+    cp "$d/timeseries.csv" "$OUT/poro_${X}_timeseries.csv"
+    cp "$d/evaluation.json" "$OUT/poro_${X}_evaluation.json"
+    for D in 060 150; do [ -f "$d/tissue_xz_day$D.png" ] && cp "$d/tissue_xz_day$D.png" "$OUT/poro_${X}_tissue_xz_day$D.png"; done
+  done
+fi
 echo "tables and figures written under $OUT/"
