@@ -276,7 +276,7 @@ const bool registered = register_command(
            ->check(CLI::IsMember({"tensor", "engineering"}))->capture_default_str();
        app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
            ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
-       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0, ~5x cheaper)")
+       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0; FE updates ~5x cheaper)")
            ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
        app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
            ->check(CLI::Range(0, 10000))->capture_default_str();
