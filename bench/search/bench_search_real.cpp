@@ -7,8 +7,9 @@
 //   (one command line; --stop-file F: when F exists, sampling stops and both samples are cut to the
 //   longest prefix evaluated for both, so an equal budget is still compared)
 //
-// 1. The study's Pareto search with the budget given here (each anchor stage --anchor-evals, then
-//    --subproblems epsilon sub-problems of --sweep-evals each); its budget B is the number of distinct
+// 1. The study's Pareto search with the budget given here (its initial Latin-hypercube design of
+//    --initial-samples points, default the study's pareto.initial_samples, then each anchor stage
+//    --anchor-evals, then --subproblems epsilon sub-problems of --sweep-evals each); its budget B is the number of distinct
 //    points it evaluated (fresh or from the cache, so a rerun measures the same B).
 // 2. B uniform random points and B Latin-hypercube points in the variables' box (seeded, evaluated
 //    concurrently, results in sample order whatever the thread count).
@@ -108,7 +109,8 @@ std::vector<search::Record> distinct(const std::vector<search::Record>& history)
 int usage() {
   std::fprintf(stderr,
                "usage: bench_search_real STUDY.toml [--anchor-evals N] [--subproblems K] "
-               "[--sweep-evals N] [--chains C] [--threads T] [--seed S] [--cache FILE] [--csv FILE] "
+               "[--sweep-evals N] [--chains C] [--initial-samples N] [--threads T] [--seed S] "
+               "[--cache FILE] [--csv FILE] "
                "[--stop-file FILE]\n");
   return 2;
 }
@@ -119,6 +121,7 @@ int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string study_path = argv[1];
   int anchor_evals = 3, subproblems = 4, sweep_evals = 3, chains = 2, threads = 2;
+  int initial_samples = -2;  // -2: the study's pareto.initial_samples
   std::uint64_t seed = 1;
   std::string cache_path = "results/bench-search-real.cache", csv_path, stop_file;
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -127,6 +130,7 @@ int main(int argc, char** argv) {
     else if (key == "--subproblems") subproblems = std::atoi(value.c_str());
     else if (key == "--sweep-evals") sweep_evals = std::atoi(value.c_str());
     else if (key == "--chains") chains = std::atoi(value.c_str());
+    else if (key == "--initial-samples") initial_samples = std::atoi(value.c_str());
     else if (key == "--threads") threads = std::atoi(value.c_str());
     else if (key == "--seed") seed = std::strtoull(value.c_str(), nullptr, 10);
     else if (key == "--cache") cache_path = value;
@@ -134,7 +138,8 @@ int main(int argc, char** argv) {
     else if (key == "--stop-file") stop_file = value;
     else return usage();
   }
-  if (anchor_evals < 1 || subproblems < 1 || sweep_evals < 1 || chains < 1 || threads < 1)
+  if (anchor_evals < 1 || subproblems < 1 || sweep_evals < 1 || chains < 1 || threads < 1 ||
+      initial_samples < -2)
     return usage();
 
   try {
@@ -162,6 +167,7 @@ int main(int argc, char** argv) {
       po.subproblems = subproblems;
       po.chains = chains;
       po.threads = threads;
+      if (initial_samples >= -1) po.initial_samples = initial_samples;
       const double w0 = now_seconds(), c0 = cpu_seconds();
       const search::ParetoResult r = search::pareto_front(
           problem, {0, 1}, po, &cache, [&](const search::ParetoProgress& s) {
@@ -172,9 +178,9 @@ int main(int argc, char** argv) {
       Method m{"epsilon_search", distinct(r.history), now_seconds() - w0, cpu_seconds() - c0,
                r.evaluations};
       std::printf("search_status=%s message=\"%s\" history=%zu distinct=%zu fresh=%ld cached=%ld "
-                  "own_hypervolume=%.4f\n",
+                  "own_hypervolume=%.4f initial_samples=%zu\n",
                   core::to_string(r.status), r.message.c_str(), r.history.size(), m.records.size(),
-                  r.evaluations, r.cache_hits, r.hypervolume);
+                  r.evaluations, r.cache_hits, r.hypervolume, r.initial_samples);
       methods.push_back(std::move(m));
     }
     const long budget = static_cast<long>(methods[0].records.size());

@@ -304,11 +304,15 @@ Study parse_study(const std::string& text, const std::string& name, const fs::pa
     const auto algorithm = read_algorithm(*t, "algorithm", s.search.algorithm);
     p.anchor_search.algorithm = p.sweep_search.algorithm = algorithm;
     p.anchor_tolerance = t->number_or("anchor_tolerance", 1e-3, {0.0, 1.0});
+    // -1 (absent): 2 * variables + 1; 0: no initial design.
+    p.initial_samples = static_cast<int>(t->integer_or(
+        "initial_samples", 2 * static_cast<std::int64_t>(s.variables.size()) + 1, {0, 10000}));
     if (t->has("reference")) {
       const auto r = t->numbers("reference", 2, 2, {1.0, 100.0, true});
       p.reference = {r[0], r[1]};
     }
   } else {
+    s.pareto.initial_samples = 2 * static_cast<int>(s.variables.size()) + 1;
     s.pareto.subproblems = 6;
     s.pareto.chains = 2;
     s.pareto.anchor_search = s.pareto.sweep_search = s.search;
@@ -316,6 +320,7 @@ Study parse_study(const std::string& text, const std::string& name, const fs::pa
     s.pareto.sweep_search.max_evaluations = 10;
   }
 
+  s.pareto.seed = s.search.seed;  // the initial design is seeded from the study seed
   for (const StrictTable& t : root.tables("reference")) {
     StudyReference r;
     r.label = t.string("label");

@@ -17,7 +17,9 @@
 ///   [fidelity.final]  the same keys: the front is re-evaluated there (multi-fidelity; optional)
 ///   [search]      algorithm, local, max_evaluations, xtol_rel, initial_step, restarts, seed
 ///   [pareto]      method = epsilon | tchebycheff | weighted_sum, subproblems, chains, augmentation,
-///                 anchor_evaluations, subproblem_evaluations, algorithm, reference = [1.1, 1.1]
+///                 anchor_evaluations, subproblem_evaluations, algorithm, reference = [1.1, 1.1],
+///                 initial_samples (Latin-hypercube start, seeded by [search] seed; default
+///                 2 * variables + 1, 0: none)
 ///   [[reference]] label, design (design file): marked on the front plot, evaluated like candidates
 #include <cstdint>
 #include <filesystem>

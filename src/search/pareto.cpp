@@ -2,12 +2,16 @@
 
 #include <omp.h>
 
+#include "core/rng.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <set>
 #include <numeric>
+#include <tuple>
 
 namespace fgs::search {
 
@@ -74,9 +78,35 @@ std::string ParetoOptions::validate() const {
   if (!(anchor_tolerance >= 0)) return "anchor_tolerance >= 0";
   if (!(reference[0] > 1 && reference[1] > 1)) return "reference point > (1, 1)";
   if (threads < 0) return "threads >= 0";
+  if (initial_samples < -1 || initial_samples > 100000) return "initial_samples in [-1, 100000]";
   if (auto rule = anchor_search.validate(); !rule.empty()) return "anchor search: " + rule;
   if (auto rule = sweep_search.validate(); !rule.empty()) return "sweep search: " + rule;
   return "";
+}
+
+int initial_sample_count(const ParetoOptions& options, std::size_t variables) {
+  return options.initial_samples >= 0 ? options.initial_samples
+                                      : 2 * static_cast<int>(variables) + 1;
+}
+
+std::vector<std::vector<double>> latin_hypercube(const Problem& problem, int count,
+                                                 std::uint64_t seed) {
+  const std::size_t n = problem.variables.size();
+  if (count <= 0) return {};
+  std::vector<std::vector<double>> xs(count, std::vector<double>(n));
+  core::Rng rng(seed, 0x4c48u);  // a stream of its own: independent of the optimisers' draws
+  std::vector<int> perm(count);
+  for (std::size_t d = 0; d < n; ++d) {
+    std::iota(perm.begin(), perm.end(), 0);
+    for (int i = count - 1; i > 0; --i)
+      std::swap(perm[i], perm[rng.below(static_cast<std::uint32_t>(i + 1))]);
+    const Variable& v = problem.variables[d];
+    for (int i = 0; i < count; ++i) {
+      const double u = std::min((perm[i] + rng.uniform()) / count, std::nextafter(1.0, 0.0));
+      xs[i][d] = std::clamp(v.lower + u * (v.upper - v.lower), v.lower, v.upper);
+    }
+  }
+  return xs;
 }
 
 std::vector<std::size_t> archive_of(const Problem& problem, const std::vector<Record>& records,
@@ -101,6 +131,8 @@ double normalised_hypervolume(const std::vector<Record>& records,
 }
 
 namespace {
+
+constexpr int kInitialTask = -3;  ///< task tag of the initial design's records
 
 /// Live front for progress lines (raw objective values; small, so a linear update suffices).
 class LiveFront {
@@ -164,13 +196,15 @@ Scalarisation make_scalar(Scalarisation2 method, double parameter, double rho,
 }
 
 /// Lexicographic anchor: minimise objective a, then objective b with a held near its optimum.
+/// `x0`: start point (empty: the box centre); `known`: the initial design's points (no budget).
 SearchResult run_anchor(Evaluator& ev, std::array<std::size_t, 2> obj, int which,
-                        const ParetoOptions& o, int task) {
+                        const ParetoOptions& o, int task, std::vector<double> x0,
+                        KnownPoints known) {
   const std::size_t a = obj[which], b = obj[1 - which];
   Scalarisation first;
   first.objective = [a](const Outcome& out) { return out.objectives[a]; };
-  KnownPoints known;  // stage 2 starts at stage 1's optimum: its first simplex is mostly known
-  SearchResult stage1 = minimise_scalar(ev, first, o.anchor_search, {}, task, &known);
+  // Stage 2 starts at stage 1's optimum: its first simplex is mostly known.
+  SearchResult stage1 = minimise_scalar(ev, first, o.anchor_search, x0, task, &known);
   if (stage1.status == core::SolveStatus::kInfeasible || ev.stop_requested()) return stage1;
   double lo = stage1.best_value, hi = stage1.best_value;
   for (const auto& r : stage1.history)
@@ -192,6 +226,22 @@ SearchResult run_anchor(Evaluator& ev, std::array<std::size_t, 2> obj, int which
   anchor.evaluations = stage1.evaluations + stage2.evaluations;
   anchor.best_value = stage1.best_value;  // the optimum of objective a (the ideal value)
   return anchor;
+}
+
+/// Best record of `records` for objective a (ties: objective b), feasible ones first, else the least
+/// violating one; empty when there are no records.
+std::vector<double> best_start(const Problem& problem, const std::vector<Record>& records,
+                               std::size_t a, std::size_t b, double tol) {
+  const Record* best = nullptr;
+  auto key = [&](const Record& r) {
+    const bool feasible = r.feasible(problem, tol);
+    return std::make_tuple(feasible ? 0 : 1, feasible ? 0.0 : r.violation(problem),
+                           feasible ? r.outcome.objectives[a] : 0.0,
+                           feasible ? r.outcome.objectives[b] : 0.0);
+  };
+  for (const auto& r : records)
+    if (r.outcome.ok && (!best || key(r) < key(*best))) best = &r;
+  return best ? best->x : std::vector<double>{};
 }
 
 }  // namespace
@@ -258,10 +308,37 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
     }
   };
 
-  // 1. Anchors, both at once.
+  // 0. The initial design: a Latin hypercube evaluated in parallel, kept in sample order.
+  const auto samples =
+      latin_hypercube(problem, initial_sample_count(options, problem.variables.size()), options.seed);
+  {
+    std::vector<Record> records(samples.size());
+    std::vector<char> done(samples.size(), 0);
+    const int n_samples = static_cast<int>(samples.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int i = 0; i < n_samples; ++i)
+      guard([&] {
+        if (evaluator.stop_requested()) return;
+        records[i] = evaluator.evaluate(samples[i], kInitialTask);
+        done[i] = 1;
+      });
+    if (error) std::rethrow_exception(error);
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (done[i]) result.history.push_back(std::move(records[i]));
+    result.initial_samples = result.history.size();
+  }
+  KnownPoints sample_points;
+  for (const auto& r : result.history) sample_points.insert(r.x);
+
+  // 1. Anchors, both at once, each from the best sample for its objective.
+  const std::vector<Record> initial = result.history;
 #pragma omp parallel for schedule(static, 1) num_threads(std::min(threads, 2))
   for (int which = 0; which < 2; ++which)
-    guard([&] { result.anchors[which] = run_anchor(evaluator, obj, which, options, -1 - which); });
+    guard([&] {
+      result.anchors[which] =
+          run_anchor(evaluator, obj, which, options, -1 - which,
+                     best_start(problem, initial, obj[which], obj[1 - which], tol), sample_points);
+    });
   if (error) std::rethrow_exception(error);
 
   for (int which = 0; which < 2; ++which)
@@ -290,7 +367,35 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
     const int K = options.subproblems;
     const int C = std::min(options.chains, K);
     result.sweep.resize(K);
-    std::vector<Record> anchor_history = result.history;
+    const std::vector<Record> anchor_history = result.history;  // initial design and anchors
+    // Start of each chain, chosen in chain order so the chains start from different points: the
+    // best known evaluation for the chain's first sub-problem (those meeting its own constraint
+    // first, then the scalar value, then the distance of normalised f2 to its eps level) not yet
+    // taken by an earlier chain; anchor 2 when none is feasible.
+    std::vector<std::vector<double>> chain_start(C);
+    {
+      std::set<std::vector<double>> taken;
+      for (int c = 0; c < C; ++c) {
+        const int k = c * K / C;
+        const double parameter = 1.0 - (k + 1.0) / (K + 1.0);
+        const Scalarisation s = make_scalar(options.method, parameter, options.augmentation, n, obj);
+        chain_start[c] = result.anchors[1].best.x;
+        std::tuple<int, double, double> best{2, 0.0, 0.0};
+        bool found = false;
+        for (const auto& r : anchor_history) {
+          if (!r.feasible(problem, tol) || taken.count(r.x)) continue;
+          const auto key = std::make_tuple(
+              extra_feasible(s, r, tol) ? 0 : 1, s.objective(r.outcome),
+              std::abs(n.normalise(1, r.outcome.objectives[obj[1]]) - parameter));
+          if (!found || key < best) {
+            best = key;
+            chain_start[c] = r.x;
+            found = true;
+          }
+        }
+        taken.insert(chain_start[c]);
+      }
+    }
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (int c = 0; c < C; ++c) {
       guard([&] {
@@ -304,18 +409,7 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
           const double parameter = 1.0 - (k + 1.0) / (K + 1.0);
           const Scalarisation s =
               make_scalar(options.method, parameter, options.augmentation, n, obj);
-          if (k == begin) {  // best anchor evaluation for this sub-problem, else anchor 2
-            x0 = result.anchors[1].best.x;
-            double best = std::numeric_limits<double>::infinity();
-            for (const auto& r : anchor_history)
-              if (r.feasible(problem, tol) && extra_feasible(s, r, tol)) {
-                const double v = s.objective(r.outcome);
-                if (v < best) {
-                  best = v;
-                  x0 = r.x;
-                }
-              }
-          }
+          if (k == begin) x0 = chain_start[c];
           SubproblemResult& sub = result.sweep[k];
           sub.index = k;
           sub.parameter = parameter;

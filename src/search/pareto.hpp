@@ -1,11 +1,13 @@
 #pragma once
-/// Two-objective Pareto fronts: anchors (lexicographic single-objective optima) fix the normalisation,
+/// Two-objective Pareto fronts: an initial space-filling design (Latin hypercube) seeds the archive and
+/// the start points, anchors (lexicographic single-objective optima) fix the normalisation,
 /// then a sweep of scalarised sub-problems (epsilon-constraint, augmented Tchebycheff or weighted sum)
 /// runs on the machine's cores in independent chains, each warm-started along its part of the sweep.
 /// Every evaluation of the whole run feeds a non-dominated archive; the front's quality is the 2-D
 /// hypervolume in normalised objectives against a stated reference point.
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -53,8 +55,23 @@ struct ParetoOptions {
   SearchOptions sweep_search;      ///< each sub-problem
   Point2 reference{1.1, 1.1};      ///< hypervolume reference point, normalised objectives
   int threads = 0;                 ///< 0: OpenMP default
+  /// Latin-hypercube points evaluated (in parallel) before the anchors; all of them enter the
+  /// archive and count towards the budget. Each anchor starts from the best of them for its
+  /// objective, each sweep chain from a different one. -1: 2 * variables + 1; 0: none (anchors
+  /// start at the box centre).
+  int initial_samples = -1;
+  std::uint64_t seed = 1;          ///< seed of the initial design (deterministic for a seed)
   std::string validate() const;
 };
+
+/// Number of initial samples `options` asks for on a problem of `variables` variables.
+int initial_sample_count(const ParetoOptions& options, std::size_t variables);
+
+/// Latin hypercube of `count` points in the box of `problem`: for every variable, each of the
+/// `count` equal strata of its range holds exactly one point (uniform inside its stratum).
+/// Deterministic for (seed, count, box). Shape: count x variables.
+std::vector<std::vector<double>> latin_hypercube(const Problem& problem, int count,
+                                                 std::uint64_t seed);
 
 /// Progress after each evaluation (from worker threads, serialised).
 struct ParetoProgress {
@@ -84,9 +101,10 @@ struct ParetoResult {
                                 ///< widened to the archive's extremes if the archive beats an anchor
   bool anchors_widened = false;  ///< the archive held points beyond an anchor (see normalisation)
   std::vector<SubproblemResult> sweep;  ///< in sub-problem order
-  /// Every evaluation in a thread-count-independent order: anchor 1 (task -1), anchor 2 (task -2),
-  /// then sub-problem k (task k) in k order.
+  /// Every evaluation in a thread-count-independent order: the initial design (task -3, in sample
+  /// order), anchor 1 (task -1), anchor 2 (task -2), then sub-problem k (task k) in k order.
   std::vector<Record> history;
+  std::size_t initial_samples = 0;   ///< the first records of history that are the initial design
   std::vector<std::size_t> archive;  ///< indices into history of the non-dominated feasible records
   double hypervolume = 0;            ///< of the archive, normalised objectives, against reference
   double hypervolume_sweep = 0;      ///< of the anchors and the sweep's returned points only

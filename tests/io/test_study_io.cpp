@@ -76,6 +76,17 @@ TEST(StudyIo, ProvidedStudiesLoad) {
   EXPECT_EQ(combined.references.size(), 6u);
   EXPECT_EQ(combined.pareto.method, search::Scalarisation2::kEpsilonConstraint);
   EXPECT_DOUBLE_EQ(combined.base.closure.target_porosity, 0.45);
+  EXPECT_EQ(combined.pareto.initial_samples, 7);  // default 2 * variables + 1
+  EXPECT_EQ(combined.pareto.seed, combined.search.seed);
+}
+
+TEST(StudyIo, InitialSamplesKeyIsStrict) {
+  const auto with = [](const std::string& line) { return axial_with("[pareto]", "[pareto]\n" + line); };
+  EXPECT_EQ(io::parse_study(with("initial_samples = 4"), "s.toml", kStudies).pareto.initial_samples, 4);
+  EXPECT_EQ(io::parse_study(with("initial_samples = 0"), "s.toml", kStudies).pareto.initial_samples, 0);
+  EXPECT_NE(error_of(with("initial_samples = -1")).find("initial_samples"), std::string::npos);
+  EXPECT_NE(error_of(with("initial_samples = 20000")).find("initial_samples"), std::string::npos);
+  EXPECT_NE(error_of(with("initial_samples = 2.5")).find("initial_samples"), std::string::npos);
 }
 
 TEST(StudyIo, VariablesMapOntoTheDesign) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "analytic.hpp"
 #include "search/pareto.hpp"
@@ -156,6 +157,81 @@ TEST(Pareto, ProgressReportsEvaluationsAndHypervolume) {
                                       });
   EXPECT_EQ(calls, r.evaluations + r.cache_hits);
   EXPECT_NEAR(last_hv, r.hypervolume, 0.02);
+}
+
+TEST(Pareto, LatinHypercubeHasOnePointPerStratum) {
+  Problem p = two_objective(true);
+  p.variables.push_back({"x3", -2.0, 3.0});
+  for (int count : {1, 5, 13}) {
+    const auto xs = latin_hypercube(p, count, 7);
+    ASSERT_EQ(xs.size(), static_cast<std::size_t>(count));
+    for (std::size_t d = 0; d < p.variables.size(); ++d) {
+      const Variable& v = p.variables[d];
+      std::vector<int> hits(count, 0);
+      for (const auto& x : xs) {
+        ASSERT_EQ(x.size(), p.variables.size());
+        ASSERT_GE(x[d], v.lower);
+        ASSERT_LT(x[d], v.upper);
+        ++hits[static_cast<int>((x[d] - v.lower) / (v.upper - v.lower) * count)];
+      }
+      for (int h : hits) EXPECT_EQ(h, 1) << "count " << count << " variable " << d;
+    }
+  }
+  EXPECT_EQ(latin_hypercube(p, 5, 7), latin_hypercube(p, 5, 7));
+  EXPECT_NE(latin_hypercube(p, 5, 7), latin_hypercube(p, 5, 8));
+  EXPECT_TRUE(latin_hypercube(p, 0, 7).empty());
+}
+
+TEST(Pareto, InitialDesignIsEvaluatedFirstAndFeedsTheArchive) {
+  const Problem p = two_objective(false);
+  ParetoOptions o = sweep_options(Scalarisation2::kEpsilonConstraint, 4);
+  o.anchor_search.max_evaluations = 6;
+  o.sweep_search.max_evaluations = 4;
+  o.chains = 2;
+  o.seed = 3;
+  EXPECT_EQ(initial_sample_count(o, 2), 5);  // default 2 * variables + 1
+  o.initial_samples = 9;
+  const ParetoResult r = pareto_front(p, {0, 1}, o);
+  ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+  const auto lhs = latin_hypercube(p, 9, 3);
+  ASSERT_EQ(r.initial_samples, 9u);
+  ASSERT_GE(r.history.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) {
+    EXPECT_EQ(r.history[i].x, lhs[i]) << i;
+    EXPECT_EQ(r.history[i].task, -3);
+  }
+  // Every sample is in the archive or dominated by (or equal to) an archive member.
+  for (std::size_t i = 0; i < 9; ++i) {
+    const auto& f = r.history[i].outcome.objectives;
+    bool covered = false;
+    for (std::size_t a : r.archive) {
+      const auto& g = r.history[a].outcome.objectives;
+      covered = covered || (g[0] <= f[0] && g[1] <= f[1]);
+    }
+    EXPECT_TRUE(covered) << i;
+  }
+  // With a budget this small, some archive members are samples (the sweep cannot beat all of them).
+  // The budget counts them: fresh evaluations = distinct points of the whole history.
+  std::set<std::vector<double>> distinct;
+  for (const auto& h : r.history) distinct.insert(h.x);
+  EXPECT_EQ(r.evaluations, static_cast<long>(distinct.size()));
+  // The anchors start from the best sample of their objective: their first request is that point.
+  std::size_t best0 = 0, best1 = 0;
+  for (std::size_t i = 1; i < 9; ++i) {
+    if (r.history[i].outcome.objectives[0] < r.history[best0].outcome.objectives[0]) best0 = i;
+    if (r.history[i].outcome.objectives[1] < r.history[best1].outcome.objectives[1]) best1 = i;
+  }
+  EXPECT_EQ(r.anchors[0].history.front().x, lhs[best0]);
+  EXPECT_EQ(r.anchors[1].history.front().x, lhs[best1]);
+  // The two chains start from different points.
+  ASSERT_EQ(r.sweep.size(), 4u);
+  EXPECT_NE(r.sweep[0].search.history.front().x, r.sweep[2].search.history.front().x);
+
+  // Off: no sample, the anchors start at the box centre.
+  o.initial_samples = 0;
+  const ParetoResult off = pareto_front(p, {0, 1}, o);
+  EXPECT_EQ(off.initial_samples, 0u);
+  EXPECT_EQ(off.anchors[0].history.front().x, (std::vector<double>{0.5, 0.5}));
 }
 
 TEST(Pareto, InvalidObjectivesReported) {
