@@ -4,7 +4,9 @@
 //   fgscaffold pareto designs/studies/femur_axial_radial.toml      the default study
 //   fgscaffold pareto designs/studies/femur_axial.toml --threads 2 --out results/axial-front
 //
-// Steps: 1 read the study and its defect, 2 anchors (each objective alone) fix the normalisation,
+// Steps: 1 read the study and its defect, 2 an initial Latin-hypercube design ([pareto]
+// initial_samples, default 2 * variables + 1), then anchors (each objective alone, started from the
+// best sample) fix the normalisation,
 // 3 the sweep's sub-problems run in independent chains on the cores (same front whatever the thread
 // count), every evaluation cached in <out>.cache and kept in the non-dominated archive, 4 the front
 // re-evaluated at the final fidelity, 5 pareto.csv, history.csv, front.svg / front.png with the
