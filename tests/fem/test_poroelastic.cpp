@@ -262,6 +262,31 @@ TEST(PoroelasticUndrained, InstantaneousLoadGivesSkemptonPressure) {
 }
 
 // ---------------------------------------------------------------- options and solver paths
+/// Element e becomes a stiff, impermeable solid (titanium-like, no fluid phase).
+void make_stiff_solid(fem::PoroelasticProblem& prob, std::size_t e) {
+  prob.solid.youngs_MPa[e] = 1.0e5f;
+  prob.solid.poisson[e] = 0.3f;
+  prob.permeability_mm4_per_Ns[e] = 0.0f;
+  prob.biot_alpha[e] = 0.0f;
+  prob.storage_per_MPa[e] = 0.0f;
+  prob.porosity[e] = 0.0f;
+}
+
+/// An n^3-element cube: bottom nodes fixed, top nodes drained and loaded by (fx, 0, fz) N each over a
+/// 1 s ramp.
+void fix_bottom_drain_and_load_top(fem::PoroelasticProblem& prob, int n, double fz, double fx) {
+  const auto& g = prob.solid.grid;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      prob.solid.fixed[node_index(g, i, j, 0)] = 0b111;
+      const auto top = node_index(g, i, j, n);
+      prob.drained[top] = 1;
+      prob.solid.force_N[3 * top + 2] = fz;
+      prob.solid.force_N[3 * top + 0] = fx;
+    }
+  prob.ramp_time_s = 1.0;
+}
+
 /// A soft, nearly undrained callus cube in a stiff frame, drained on its top face, loaded on top.
 fem::PoroelasticProblem soft_in_stiff(int n, double soft_E) {
   const double h = 0.25;
@@ -272,23 +297,9 @@ fem::PoroelasticProblem soft_in_stiff(int n, double soft_E) {
       for (int i = 0; i < n; ++i) {
         const bool frame = i < 2 || j < 2 || i >= n - 2 || j >= n - 2;
         if (!frame) continue;
-        const auto e = g.index(i, j, k);
-        prob.solid.youngs_MPa[e] = 1.0e5f;
-        prob.solid.poisson[e] = 0.3f;
-        prob.permeability_mm4_per_Ns[e] = 0.0f;
-        prob.biot_alpha[e] = 0.0f;
-        prob.storage_per_MPa[e] = 0.0f;
-        prob.porosity[e] = 0.0f;
+        make_stiff_solid(prob, g.index(i, j, k));
       }
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) {
-      prob.solid.fixed[node_index(g, i, j, 0)] = 0b111;
-      const auto top = node_index(g, i, j, n);
-      prob.drained[top] = 1;
-      prob.solid.force_N[3 * top + 2] = -0.02;
-      prob.solid.force_N[3 * top + 0] = 0.005;
-    }
-  prob.ramp_time_s = 1.0;
+  fix_bottom_drain_and_load_top(prob, n, -0.02, 0.005);
   prob.time_steps = 4;
   return prob;
 }
@@ -410,23 +421,9 @@ fem::PoroelasticProblem confined_lattice(int cells) {
       for (int i = 0; i < n; ++i) {
         const int walls = int(i % 3 == 0) + int(j % 3 == 0) + int(k % 3 == 0);
         if (walls < 1) continue;  // closed walls: every pore is sealed by the lattice
-        const auto e = g.index(i, j, k);
-        prob.solid.youngs_MPa[e] = 1.0e5f;
-        prob.solid.poisson[e] = 0.3f;
-        prob.permeability_mm4_per_Ns[e] = 0.0f;
-        prob.biot_alpha[e] = 0.0f;
-        prob.storage_per_MPa[e] = 0.0f;
-        prob.porosity[e] = 0.0f;
+        make_stiff_solid(prob, g.index(i, j, k));
       }
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) {
-      prob.solid.fixed[node_index(g, i, j, 0)] = 0b111;
-      const auto top = node_index(g, i, j, n);
-      prob.drained[top] = 1;
-      prob.solid.force_N[3 * top + 2] = -0.05;
-      prob.solid.force_N[3 * top + 0] = 0.01;
-    }
-  prob.ramp_time_s = 1.0;
+  fix_bottom_drain_and_load_top(prob, n, -0.05, 0.01);
   prob.time_steps = 2;
   return prob;
 }
