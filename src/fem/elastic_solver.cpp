@@ -20,6 +20,7 @@ namespace {
 
 using hex8::Matrix24;
 using hex8::Vector24;
+using Matrix24f = Eigen::Matrix<float, 24, 24>;
 using Vec = std::vector<double>;
 
 int resolve_threads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
@@ -70,6 +71,10 @@ struct StackedUnit {
 const Eigen::Matrix<double, 48, 24>& stacked_unit() {
   static const StackedUnit s;
   return s.k;
+}
+const Eigen::Matrix<float, 48, 24>& stacked_unit_single() {
+  static const Eigen::Matrix<float, 48, 24> k = stacked_unit().cast<float>();
+  return k;
 }
 
 // Local node offsets of an element in a node grid with nx1 x ny1 nodes per plane.
@@ -136,7 +141,7 @@ struct Level {
   std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
   std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
-  std::vector<double> ke;                       // coarse: 576 per element (column-major)
+  std::vector<float> ke;                        // coarse: 576 per element (column-major), single precision
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
@@ -231,57 +236,80 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
 // Element kernels over a range of elements, compiled for AVX2/FMA and a generic target (runtime
 // dispatch); plain loops so the compiler vectorises the fixed-size products.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define FGS_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define FGS_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define FGS_CLONES
 #endif
 
 // y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1); k48 = [K_lambda; K_mu] column-major.
+// T is the arithmetic precision of the element product (float: twice the SIMD width); y stays double.
+// off: the dof offsets of the element's four node pairs (local nodes 2q and 2q+1 are neighbours in x,
+// so their six dofs are contiguous), which makes gather and scatter four 6-wide vector moves.
+template <class T>
+inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t p1, const std::uint32_t* base,
+                                                     const double* hl, const double* hm, const T* k48,
+                                                     const std::size_t* off, const double* x, double* y) {
+  for (std::size_t p = p0; p < p1; ++p) {
+    T xe[24], t[48];
+    const std::size_t d0 = 3 * std::size_t(base[p]);
+    for (int q = 0; q < 4; ++q)
+      for (int i = 0; i < 6; ++i) xe[6 * q + i] = T(x[d0 + off[q] + std::size_t(i)]);
+    // Four partial sums over the columns: one chain of 24 dependent FMAs per row would bound the
+    // kernel by FMA latency rather than throughput.
+    T acc[4][48];
+    for (int j = 0; j < 4; ++j)
+      for (int r = 0; r < 48; ++r) acc[j][r] = T(0);
+    for (int c = 0; c < 24; c += 4)
+      for (int j = 0; j < 4; ++j) {
+        const T v = xe[c + j];
+        for (int r = 0; r < 48; ++r) acc[j][r] += k48[48 * (c + j) + r] * v;
+      }
+    for (int r = 0; r < 48; ++r) t[r] = (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]);
+    const T l = T(hl[p]), m = T(hm[p]);
+    for (int q = 0; q < 4; ++q)
+      for (int i = 0; i < 6; ++i) y[d0 + off[q] + std::size_t(i)] += double(l * t[6 * q + i] + m * t[24 + 6 * q + i]);
+  }
+}
 FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* hl,
                             const double* hm, const double* k48, const std::size_t* off, const double* x,
                             double* y) {
-  for (std::size_t p = p0; p < p1; ++p) {
-    double xe[24], t[48];
-    const std::size_t n0 = base[p];
-    for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * (n0 + off[a]) + c];
-    for (int r = 0; r < 48; ++r) t[r] = 0.0;
-    for (int c = 0; c < 24; ++c) {
-      const double v = xe[c];
-      for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * v;
-    }
-    const double l = hl[p], m = hm[p];
-    for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) y[3 * (n0 + off[a]) + c] += l * t[3 * a + c] + m * t[24 + 3 * a + c];
-  }
+  fine_body(p0, p1, base, hl, hm, k48, off, x, y);
+}
+FGS_CLONES void fine_kernel_single(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* hl,
+                                   const double* hm, const float* k48, const std::size_t* off, const double* x,
+                                   double* y) {
+  fine_body(p0, p1, base, hl, hm, k48, off, x, y);
 }
 
-// y += sum_e K_e x_e for positions [p0, p1); ke: 576 per element, column-major; en: 8 nodes per element.
-FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const double* ke,
+// y += sum_e K_e x_e for positions [p0, p1); ke: 576 single-precision entries per element, column-major;
+// en: 8 nodes per element. Single-precision arithmetic: coarse levels only precondition.
+FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const float* ke,
                               const double* x, double* y) {
   for (std::size_t p = p0; p < p1; ++p) {
-    double xe[24], t[24];
+    float xe[24], t[24];
     const std::uint32_t* nodes = en + 8 * p;
-    const double* k = ke + 576 * p;
+    const float* k = ke + 576 * p;
     for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) xe[3 * a + c] = x[3 * std::size_t(nodes[a]) + c];
-    for (int r = 0; r < 24; ++r) t[r] = 0.0;
+      for (int c = 0; c < 3; ++c) xe[3 * a + c] = float(x[3 * std::size_t(nodes[a]) + c]);
+    for (int r = 0; r < 24; ++r) t[r] = 0.0f;
     for (int c = 0; c < 24; ++c) {
-      const double v = xe[c];
+      const float v = xe[c];
       for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * v;
     }
     for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += t[3 * a + c];
+      for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += double(t[3 * a + c]);
   }
 }
 
-// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere.
-void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere. single: the fine
+// level's element products in single precision (coarse levels always are).
+void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool single = false) {
   nt = threads_for(L.ndof, nt);
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
-  const auto off = node_offsets(L.nx1, L.ny1);
+  const std::array<std::size_t, 4> off = {0, 3 * L.nx1, 3 * L.nx1 * L.ny1, 3 * L.nx1 * (L.ny1 + 1)};
   const double* k48 = stacked_unit().data();
+  const float* k48f = stacked_unit_single().data();
 #pragma omp parallel num_threads(nt)
   {
 #pragma omp for schedule(static)
@@ -291,7 +319,10 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
 #pragma omp for schedule(static, 1)
       for (int q = 0; q < layers; ++q) {
         const std::size_t k = std::size_t(phase + 2 * q);
-        if (L.matrix_free)
+        if (L.matrix_free && single)
+          fine_kernel_single(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48f,
+                             off.data(), x.data(), y.data());
+        else if (L.matrix_free)
           fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48, off.data(),
                       x.data(), y.data());
         else
@@ -316,6 +347,11 @@ Matrix24 fine_element_matrix(const Level& L, std::size_t p) {
         k.col(3 * a + c).setZero();
       }
   return k;
+}
+
+// Element matrix of element p on any level (coarse ones widened from single precision).
+Matrix24 element_matrix(const Level& L, std::size_t p) {
+  return L.matrix_free ? fine_element_matrix(L, p) : Matrix24(Eigen::Map<const Matrix24f>(&L.ke[576 * p]).cast<double>());
 }
 
 // Diagonal of the level operator, inverted on free dofs; free mask for coarse levels (diag > 0).
@@ -482,7 +518,7 @@ Level coarsen(Level& F, int nt) {
   const auto& tab = child_tables();
 #pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
   for (std::ptrdiff_t v = 0; v < std::ptrdiff_t(nv); ++v) {
-    Eigen::Map<Matrix24> kc(&C.ke[576 * std::size_t(v)]);
+    Matrix24 kc = Matrix24::Zero();
     for (std::uint32_t q = vptr[std::size_t(v)]; q < vptr[std::size_t(v) + 1]; ++q) {
       const std::uint32_t p = children[q];
       const auto cc = F.cell_ijk(F.elems[p]);
@@ -500,12 +536,12 @@ Level coarsen(Level& F, int nt) {
           kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
         }
       } else {
-        const Eigen::Map<const Matrix24> kf(&F.ke[576 * std::size_t(p)]);
+        const Matrix24 kf = element_matrix(F, p);
         const Matrix24 t = kf * tab.g[c];
         kc.noalias() += tab.g[c].transpose() * t;
       }
     }
-    kc = 0.5 * (kc + kc.transpose()).eval();
+    Eigen::Map<Matrix24f>(&C.ke[576 * std::size_t(v)]) = (0.5 * (kc + kc.transpose())).cast<float>();
   }
   build_diagonal(C, nt, true);
   return C;
@@ -774,12 +810,6 @@ struct ElasticSolver::Impl {
 
   void factor_coarsest() {
     Level& L = levels.back();
-    if (L.matrix_free && levels.size() == 1) {
-      // The fine level is small enough: form its element matrices for the direct solve.
-      L.ke.resize(576 * L.elems.size());
-      for (std::size_t p = 0; p < L.elems.size(); ++p)
-        Eigen::Map<Matrix24>(&L.ke[576 * p]) = fine_element_matrix(L, p);
-    }
     coarse_index.assign(L.ndof, -1);
     std::int64_t m = 0;
     for (std::size_t i = 0; i < L.ndof; ++i)
@@ -789,7 +819,8 @@ struct ElasticSolver::Impl {
     for (std::size_t p = 0; p < L.elems.size(); ++p) {
       std::uint32_t nodes[8];
       L.element_nodes(p, nodes);
-      const Eigen::Map<const Matrix24> ke(&L.ke[576 * p]);
+      // On a one-level hierarchy this is the fine grid itself, in double precision (an exact solve).
+      const Matrix24 ke = element_matrix(L, p);
       std::array<std::int64_t, 24> id;
       for (int a = 0; a < 8; ++a)
         for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
@@ -862,7 +893,7 @@ struct ElasticSolver::Impl {
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(blk_elems.size() * 300);
     for (std::uint32_t p : blk_elems) {
-      const Matrix24 ke = L.matrix_free ? fine_element_matrix(L, p) : Matrix24(Eigen::Map<const Matrix24>(&L.ke[576 * std::size_t(p)]));
+      const Matrix24 ke = element_matrix(L, p);
       L.element_nodes(p, nodes);
       std::array<std::int32_t, 24> id;
       for (int a = 0; a < 8; ++a)
@@ -908,7 +939,7 @@ struct ElasticSolver::Impl {
           for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * xe[c];
         for (int r = 0; r < 24; ++r) t[r] = L.hlam[p] * t[r] + L.hmu[p] * t[24 + r];
       } else {
-        const double* k = &L.ke[576 * std::size_t(p)];
+        const float* k = &L.ke[576 * std::size_t(p)];
         for (int r = 0; r < 24; ++r) t[r] = 0.0;
         for (int c = 0; c < 24; ++c)
           for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * xe[c];
@@ -930,7 +961,7 @@ struct ElasticSolver::Impl {
     const double theta = 0.5 * (hi + lo), delta = 0.5 * (hi - lo);
     const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
     auto residual = [&] {  // r = D^-1 (b - A x)
-      level_apply(L, L.x, L.t, nt);
+      level_apply(L, L.x, L.t, nt, opt.single_precision_cycle);
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * (L.b[i] - L.t[i]);
     };
@@ -968,7 +999,7 @@ struct ElasticSolver::Impl {
     }
     chebyshev(l, true);
     if (blk && l == blk_level) stiff_block_correct();
-    level_apply(L, L.x, L.t, nt);
+    level_apply(L, L.x, L.t, nt, opt.single_precision_cycle);
     axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
     const Level& C = levels[l + 1];
     restrict_to(L, C, L.t, C.b, nt);

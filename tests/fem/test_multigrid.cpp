@@ -62,8 +62,10 @@ TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
         const std::vector<double> u = random_free(s, seed), v = random_free(s, 100 + seed);
         s.apply_preconditioner(u, bu);
         s.apply_preconditioner(v, bv);
+        // The cycle computes in single precision, so it is symmetric to single-precision rounding
+        // (about 1e-7 relative); a genuinely non-symmetric cycle is off by order 1.
         const double vbu = dot(v, bu), ubv = dot(u, bv);
-        EXPECT_NEAR(vbu, ubv, 1e-9 * std::sqrt(dot(u, bu) * dot(v, bv)))
+        EXPECT_NEAR(vbu, ubv, 1e-5 * std::sqrt(dot(u, bu) * dot(v, bv)))
             << "cycle " << int(cycle) << ", block " << block;
         EXPECT_GT(dot(u, bu), 0.0);
         // Eliminated dofs stay 0.

@@ -134,7 +134,7 @@ TEST(StudyIo, ParetoRunWritesOutputsAndResumesFromCache) {
     return stand_in(d, f, &calls);
   };
   const fs::path out = fs::path(FGS_BINARY_DIR) / "test-study-io" / "run";
-  fs::remove_all(out.parent_path());
+  fs::remove_all(out);  // only this test's folder: ctest -j runs the sibling tests at the same time
   io::StudyRunOptions o;
   o.out_dir = out;
   o.threads = 2;
