@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-mg")) mg = false;
     else if (!std::strcmp(argv[i], "--baseline")) baseline = true;
     else if (!std::strcmp(argv[i], "--wcycle")) opt.cycle = fem::Cycle::kW;
+    else if (!std::strcmp(argv[i], "--operator-interpolation")) opt.operator_interpolation = true;
     else {
       std::fprintf(stderr, "unknown or incomplete option %s\n", argv[i]);
       return 2;

@@ -72,20 +72,7 @@ const Eigen::Matrix<double, 48, 24>& stacked_unit() {
   static const StackedUnit s;
   return s.k;
 }
-const Eigen::Matrix<float, 48, 24>& stacked_unit_single() {
-  static const Eigen::Matrix<float, 48, 24> k = stacked_unit().cast<float>();
-  return k;
-}
 
-// Local node offsets of an element in a node grid with nx1 x ny1 nodes per plane.
-std::array<std::size_t, 8> node_offsets(std::size_t nx1, std::size_t ny1) {
-  std::array<std::size_t, 8> off{};
-  for (int a = 0; a < 8; ++a) {
-    const auto c = hex8::corner(a);
-    off[a] = std::size_t(c[0]) + nx1 * (std::size_t(c[1]) + ny1 * std::size_t(c[2]));
-  }
-  return off;
-}
 
 // Trilinear prolongation weights inside one coarse cell: W_c(a, A) for child c (fine element at offset
 // c in {0,1}^3 inside the coarse element), fine local node a, coarse local node A. As G_c = W_c (x) I3.
@@ -241,48 +228,126 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
 #define FGS_CLONES
 #endif
 
-// y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1); k48 = [K_lambda; K_mu] column-major.
-// T is the arithmetic precision of the element product (float: twice the SIMD width); y stays double.
-// off: the dof offsets of the element's four node pairs (local nodes 2q and 2q+1 are neighbours in x,
-// so their six dofs are contiguous), which makes gather and scatter four 6-wide vector moves.
-template <class T>
+// Local node with bit bd along direction d and bits s1, s2 along the other two directions (increasing).
+constexpr int edge_node(int d, int bd, int s1, int s2) {
+  return (bd << d) | (s1 << (d == 0 ? 1 : 0)) | (s2 << (d == 2 ? 1 : 2));
+}
+
+// y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1), hex8.hpp's unit matrices.
+// Sum-factorised element product for a batch of up to B elements at once, one SIMD lane per element:
+// the exact 2x2x2-Gauss result of (hl K_lambda + hm K_mu) x_e in about 560 operations per element
+// instead of the 2 x 1,152 of the dense 48 x 24 product. On the unit cube the derivative along d of a
+// trilinear field is constant along d, so per displacement component c and direction d it is the
+// bilinear interpolation, in the other two directions, of the four edge differences along d; the
+// stresses at the Gauss points go back the same way (transposed). off: the dof offsets of the
+// element's four node pairs (local nodes 2q, 2q+1 are x-neighbours: six contiguous dofs).
+template <class T, int B>
 inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t p1, const std::uint32_t* base,
-                                                     const double* hl, const double* hm, const T* k48,
+                                                     const double* hl, const double* hm,
                                                      const std::size_t* off, const double* x, double* y) {
-  for (std::size_t p = p0; p < p1; ++p) {
-    T xe[24], t[48];
-    const std::size_t d0 = 3 * std::size_t(base[p]);
-    for (int q = 0; q < 4; ++q)
-      for (int i = 0; i < 6; ++i) xe[6 * q + i] = T(x[d0 + off[q] + std::size_t(i)]);
-    // Four partial sums over the columns: one chain of 24 dependent FMAs per row would bound the
-    // kernel by FMA latency rather than throughput.
-    T acc[4][48];
-    for (int j = 0; j < 4; ++j)
-      for (int r = 0; r < 48; ++r) acc[j][r] = T(0);
-    for (int c = 0; c < 24; c += 4)
-      for (int j = 0; j < 4; ++j) {
-        const T v = xe[c + j];
-        for (int r = 0; r < 48; ++r) acc[j][r] += k48[48 * (c + j) + r] * v;
+  const T ga = T(0.5 + 0.5 / std::sqrt(3.0)), gb = T(1) - ga;  // N_s(g) = ga if s == g else gb
+  auto node = [](int d, int bd, int s1, int s2) { return edge_node(d, bd, s1, s2); };
+  for (std::size_t p = p0; p < p1; p += B) {
+    const int n = int(std::min<std::size_t>(B, p1 - p));
+    alignas(64) T u[24][B], f[24][B], lam[B], mu[B];
+    for (int l = 0; l < B; ++l) {
+      const std::size_t q = p + std::size_t(std::min(l, n - 1)), d0 = 3 * std::size_t(base[q]);
+      #pragma GCC unroll 8
+      for (int r = 0; r < 4; ++r)
+        #pragma GCC unroll 8
+        for (int i = 0; i < 6; ++i) u[6 * r + i][l] = T(x[d0 + off[r] + std::size_t(i)]);
+      lam[l] = l < n ? T(0.125 * hl[q]) : T(0);  // Gauss weight 1/8 folded in; padding lanes add 0
+      mu[l] = l < n ? T(0.125 * hm[q]) : T(0);
+    }
+    // grad[c][d][g][l]: du_c/dx_d at Gauss point g (bits as the nodes).
+    alignas(64) T grad[3][3][8][B];
+    #pragma GCC unroll 8
+    for (int c = 0; c < 3; ++c)
+      #pragma GCC unroll 8
+      for (int d = 0; d < 3; ++d) {
+        T e[2][2][B], h1[2][2][B];
+        #pragma GCC unroll 8
+        for (int s1 = 0; s1 < 2; ++s1)
+          #pragma GCC unroll 8
+          for (int s2 = 0; s2 < 2; ++s2)
+            for (int l = 0; l < B; ++l)
+              e[s1][s2][l] = u[3 * node(d, 1, s1, s2) + c][l] - u[3 * node(d, 0, s1, s2) + c][l];
+        #pragma GCC unroll 8
+        for (int g1 = 0; g1 < 2; ++g1)
+          #pragma GCC unroll 8
+          for (int s2 = 0; s2 < 2; ++s2)
+            for (int l = 0; l < B; ++l) h1[g1][s2][l] = ga * e[g1][s2][l] + gb * e[1 - g1][s2][l];
+        #pragma GCC unroll 8
+        for (int g1 = 0; g1 < 2; ++g1)
+          #pragma GCC unroll 8
+          for (int g2 = 0; g2 < 2; ++g2)
+            for (int l = 0; l < B; ++l) {
+              const T v = ga * h1[g1][g2][l] + gb * h1[g1][1 - g2][l];
+              grad[c][d][node(d, 0, g1, g2)][l] = v;
+              grad[c][d][node(d, 1, g1, g2)][l] = v;
+            }
       }
-    for (int r = 0; r < 48; ++r) t[r] = (acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r]);
-    const T l = T(hl[p]), m = T(hm[p]);
-    for (int q = 0; q < 4; ++q)
-      for (int i = 0; i < 6; ++i) y[d0 + off[q] + std::size_t(i)] += double(l * t[6 * q + i] + m * t[24 + 6 * q + i]);
+    // Stress sigma = lambda tr(grad) I + mu (grad + grad^T), in place (symmetric: both halves).
+    #pragma GCC unroll 8
+    for (int g = 0; g < 8; ++g)
+      for (int l = 0; l < B; ++l) {
+        const T tr = lam[l] * (grad[0][0][g][l] + grad[1][1][g][l] + grad[2][2][g][l]);
+        const T s01 = mu[l] * (grad[0][1][g][l] + grad[1][0][g][l]);
+        const T s02 = mu[l] * (grad[0][2][g][l] + grad[2][0][g][l]);
+        const T s12 = mu[l] * (grad[1][2][g][l] + grad[2][1][g][l]);
+        #pragma GCC unroll 8
+        for (int c = 0; c < 3; ++c) grad[c][c][g][l] = tr + T(2) * mu[l] * grad[c][c][g][l];
+        grad[0][1][g][l] = grad[1][0][g][l] = s01;
+        grad[0][2][g][l] = grad[2][0][g][l] = s02;
+        grad[1][2][g][l] = grad[2][1][g][l] = s12;
+      }
+    #pragma GCC unroll 8
+    for (int i = 0; i < 24; ++i)
+      for (int l = 0; l < B; ++l) f[i][l] = T(0);
+    // f_(a,c) = sum_g sum_d sigma_cd(g) dN_a/dx_d(g): the transpose of the gradient step.
+    #pragma GCC unroll 8
+    for (int c = 0; c < 3; ++c)
+      #pragma GCC unroll 8
+      for (int d = 0; d < 3; ++d) {
+        T sg[2][2][B], h1[2][2][B];
+        #pragma GCC unroll 8
+        for (int g1 = 0; g1 < 2; ++g1)
+          #pragma GCC unroll 8
+          for (int g2 = 0; g2 < 2; ++g2)
+            for (int l = 0; l < B; ++l) sg[g1][g2][l] = grad[c][d][node(d, 0, g1, g2)][l] + grad[c][d][node(d, 1, g1, g2)][l];
+        #pragma GCC unroll 8
+        for (int g1 = 0; g1 < 2; ++g1)
+          #pragma GCC unroll 8
+          for (int s2 = 0; s2 < 2; ++s2)
+            for (int l = 0; l < B; ++l) h1[g1][s2][l] = ga * sg[g1][s2][l] + gb * sg[g1][1 - s2][l];
+        #pragma GCC unroll 8
+        for (int s1 = 0; s1 < 2; ++s1)
+          #pragma GCC unroll 8
+          for (int s2 = 0; s2 < 2; ++s2)
+            for (int l = 0; l < B; ++l) {
+              const T v = ga * h1[s1][s2][l] + gb * h1[1 - s1][s2][l];
+              f[3 * node(d, 1, s1, s2) + c][l] += v;
+              f[3 * node(d, 0, s1, s2) + c][l] -= v;
+            }
+      }
+    for (int l = 0; l < n; ++l) {  // in element order: the same sums for any batch split
+      const std::size_t d0 = 3 * std::size_t(base[p + std::size_t(l)]);
+      #pragma GCC unroll 8
+      for (int r = 0; r < 4; ++r)
+        #pragma GCC unroll 8
+        for (int i = 0; i < 6; ++i) y[d0 + off[r] + std::size_t(i)] += double(f[6 * r + i][l]);
+    }
   }
 }
 FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* hl,
-                            const double* hm, const double* k48, const std::size_t* off, const double* x,
-                            double* y) {
-  fine_body(p0, p1, base, hl, hm, k48, off, x, y);
-}
-FGS_CLONES void fine_kernel_single(std::size_t p0, std::size_t p1, const std::uint32_t* base, const double* hl,
-                                   const double* hm, const float* k48, const std::size_t* off, const double* x,
-                                   double* y) {
-  fine_body(p0, p1, base, hl, hm, k48, off, x, y);
+                            const double* hm, const std::size_t* off, const double* x, double* y) {
+  fine_body<double, 8>(p0, p1, base, hl, hm, off, x, y);
 }
 
-// y += sum_e K_e x_e for positions [p0, p1); ke: 576 single-precision entries per element, column-major;
-// en: 8 nodes per element. Single-precision arithmetic: coarse levels only precondition.
+
+// y += sum_e K_e x_e for positions [p0, p1); ke: 576 single-precision entries per element, column-major
+// (coarse levels only precondition; float halves the bytes streamed and doubles the SIMD width).
+// en: 8 nodes per element.
 FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const float* ke,
                               const double* x, double* y) {
   for (std::size_t p = p0; p < p1; ++p) {
@@ -301,15 +366,12 @@ FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_
   }
 }
 
-// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere. single: the fine
-// level's element products in single precision (coarse levels always are).
-void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool single = false) {
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere.
+void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
   nt = threads_for(L.ndof, nt);
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
   const std::array<std::size_t, 4> off = {0, 3 * L.nx1, 3 * L.nx1 * L.ny1, 3 * L.nx1 * (L.ny1 + 1)};
-  const double* k48 = stacked_unit().data();
-  const float* k48f = stacked_unit_single().data();
 #pragma omp parallel num_threads(nt)
   {
 #pragma omp for schedule(static)
@@ -319,12 +381,9 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool single = fal
 #pragma omp for schedule(static, 1)
       for (int q = 0; q < layers; ++q) {
         const std::size_t k = std::size_t(phase + 2 * q);
-        if (L.matrix_free && single)
-          fine_kernel_single(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48f,
-                             off.data(), x.data(), y.data());
-        else if (L.matrix_free)
-          fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), k48, off.data(),
-                      x.data(), y.data());
+        if (L.matrix_free)
+          fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), off.data(), x.data(),
+                      y.data());
         else
           coarse_kernel(L.slab[k], L.slab[k + 1], L.enodes.data(), L.ke.data(), x.data(), y.data());
       }
@@ -402,8 +461,29 @@ void build_csr(std::vector<std::tuple<std::uint32_t, std::uint32_t, float>>& t, 
 }
 
 // Galerkin coarse level from fine level F; fills F's prolongation arrays.
-Level coarsen(Level& F, int nt) {
+// operator_weights (matrix-free F only): interpolate each fine node between coarse nodes in proportion
+// to the stiffness on either side of it (see SolverOptions::operator_interpolation) instead of 1/2.
+Level coarsen(Level& F, int nt, bool operator_weights = false) {
   Level C;
+  // Per fine node and direction, the stiffness (h mu) of the active elements on its minus and plus side.
+  std::vector<float> side;
+  if (operator_weights && F.matrix_free) {
+    side.assign(6 * F.nnodes, 0.0f);
+    std::uint32_t nodes[8];
+    for (std::size_t p = 0; p < F.elems.size(); ++p) {
+      F.element_nodes(p, nodes);
+      for (int a = 0; a < 8; ++a)
+        for (int d = 0; d < 3; ++d) side[6 * std::size_t(nodes[a]) + 2 * std::size_t(d) + std::size_t(((a >> d) & 1) ? 0 : 1)] += float(F.hmu[p]);
+    }
+  }
+  // Weight of the coarse node at offset delta in {-1, 0, 1} (coarse minus fine grid index) along d.
+  auto weight_1d = [&](std::size_t n, int d, int delta) {
+    if (delta == 0) return 1.0f;
+    if (side.empty()) return 0.5f;
+    const float lo = side[6 * n + 2 * std::size_t(d)], hi = side[6 * n + 2 * std::size_t(d) + 1];
+    if (!(lo > 0.0f && hi > 0.0f)) return 0.5f;  // a void side: the node copies handle the separation
+    return (delta > 0 ? hi : lo) / (lo + hi);
+  };
   set_grid(C, (F.nx + 1) / 2, (F.ny + 1) / 2, (F.nz + 1) / 2);
   const std::size_t ncell_f = std::size_t(F.nx) * std::size_t(F.ny) * std::size_t(F.nz);
   std::vector<std::uint32_t> cstart(ncell_f + 1, 0);
@@ -464,7 +544,7 @@ Level coarsen(Level& F, int nt) {
             const int di = int(g % F.nx1) - 2 * I, dj = int((g / F.nx1) % F.ny1) - 2 * J,
                       dk = int(g / (F.nx1 * F.ny1)) - 2 * K;
             if (std::abs(di) > 1 || std::abs(dj) > 1 || std::abs(dk) > 1) continue;
-            const float w = (di ? 0.5f : 1.0f) * (dj ? 0.5f : 1.0f) * (dk ? 0.5f : 1.0f);
+            const float w = weight_1d(n, 0, -di) * weight_1d(n, 1, -dj) * weight_1d(n, 2, -dk);
             ptrip.emplace_back(n, rcopy[r], w);
           }
         }
@@ -529,11 +609,23 @@ Level coarsen(Level& F, int nt) {
         bool all_free = true;
         for (int a = 0; a < 8; ++a)
           for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * std::size_t(nodes[a]) + std::size_t(d)];
-        if (all_free) {
+        // The child's prolongation block: the rows of P at its nodes, columns at the coarse corners.
+        Matrix24 g = tab.g[c];
+        if (!side.empty()) {
+          const std::uint32_t* corner_copy = &C.enodes[8 * std::size_t(v)];
+          for (int a = 0; a < 8; ++a)
+            for (int A = 0; A < 8; ++A) {
+              float w = 0.0f;
+              for (std::uint32_t q = F.p_ptr[nodes[a]]; q < F.p_ptr[nodes[a] + 1]; ++q)
+                if (F.p_col[q] == corner_copy[A]) w = F.p_w[q];
+              for (int d = 0; d < 3; ++d) g(3 * a + d, 3 * A + d) = w;
+            }
+        }
+        if (all_free && g == tab.g[c]) {
           kc.noalias() += F.hlam[p] * tab.lam[c] + F.hmu[p] * tab.mu[c];
         } else {
           const Matrix24 kf = fine_element_matrix(F, p);
-          kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
+          kc.noalias() += g.transpose() * kf * g;
         }
       } else {
         const Matrix24 kf = element_matrix(F, p);
@@ -790,7 +882,7 @@ struct ElasticSolver::Impl {
         Level& F = levels.back();
         if (F.nx == 1 && F.ny == 1 && F.nz == 1) break;
         const std::size_t fine_free = F.free_count;
-        Level C = coarsen(F, nt);
+        Level C = coarsen(F, nt, opt.operator_interpolation && levels.size() == 1);
         const bool stalled = 4 * C.free_count > 3 * fine_free;  // coarsening no longer pays
         levels.push_back(std::move(C));
         if (stalled) break;
@@ -925,7 +1017,6 @@ struct ElasticSolver::Impl {
     if (!blk) return;
     const Level& L = levels[blk_level];
     const double* k48 = stacked_unit().data();
-    const auto off = node_offsets(L.nx1, L.ny1);
     for (std::size_t i = 0; i < blk_dofs.size(); ++i) blk_r[std::int64_t(i)] = L.b[blk_dofs[i]];
     std::uint32_t nodes[8];
     for (std::uint32_t p : blk_elems) {  // blk_r -= (A x) on the block rows
@@ -961,7 +1052,7 @@ struct ElasticSolver::Impl {
     const double theta = 0.5 * (hi + lo), delta = 0.5 * (hi - lo);
     const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
     auto residual = [&] {  // r = D^-1 (b - A x)
-      level_apply(L, L.x, L.t, nt, opt.single_precision_cycle);
+      level_apply(L, L.x, L.t, nt);
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * (L.b[i] - L.t[i]);
     };
@@ -999,7 +1090,7 @@ struct ElasticSolver::Impl {
     }
     chebyshev(l, true);
     if (blk && l == blk_level) stiff_block_correct();
-    level_apply(L, L.x, L.t, nt, opt.single_precision_cycle);
+    level_apply(L, L.x, L.t, nt);
     axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
     const Level& C = levels[l + 1];
     restrict_to(L, C, L.t, C.b, nt);

@@ -3,7 +3,8 @@
 /// with either a geometric multigrid V-cycle or Jacobi as the preconditioner.
 ///
 /// Multigrid: level 0 is the fine grid, applied matrix-free element by element (per element only
-/// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp). Each coarser level halves
+/// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp), by sum factorisation
+/// at the Gauss points, eight elements per SIMD vector. Each coarser level halves
 /// the cell counts (rounded up: an odd grid is padded with a virtual void layer). Its nodes are copies of
 /// the coarse grid nodes, one per connected piece of active fine elements inside the node's trilinear hat
 /// support, so bodies separated by a thin void (a plate beside a bone) are not glued together by the
@@ -11,8 +12,8 @@
 /// Galerkin product P^T A P, stored as one dense 24 x 24 matrix per coarse element (a coarse cell with
 /// one copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
-/// The cycle computes in single precision (coarse matrices stored as float, fine products optionally),
-/// the outer PCG in double: the usual mixed-precision split, which halves the cycle's cost.
+/// The coarse matrices are stored and applied in single precision (they only precondition; half the
+/// bytes streamed); the fine level and PCG stay double.
 /// On one level (the fine one by default) an optional stiff-body block (the dofs around the stiffest
 /// elements, e.g. a steel plate and screws) is solved exactly between the Chebyshev smoother and the
 /// coarse correction, in mirrored order after it, so the cycle stays symmetric positive definite.
@@ -51,11 +52,11 @@ struct SolverOptions {
   Cycle cycle = Cycle::kV;           ///< multigrid cycle
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
-  /// The V-cycle's fine-grid operator applications (smoother, restricted residual) in single-precision
-  /// arithmetic, at twice the SIMD width; PCG's own products and residuals stay double, so the solution's
-  /// accuracy is unchanged and only the preconditioner is perturbed (relative 1e-7, far below its own
-  /// error). The coarse Galerkin matrices are stored and applied in single precision either way.
-  bool single_precision_cycle = true;
+  /// Operator-dependent prolongation from the first coarse level to the fine grid: a fine node between
+  /// two coarse nodes takes weights in proportion to the stiffness of the elements on either side of it
+  /// (1/2 each where they are alike or one side is void), so a node on a titanium strut or the plate
+  /// follows the stiff side rather than the 1e6-times softer tissue beside it.
+  bool operator_interpolation = false;
   /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate

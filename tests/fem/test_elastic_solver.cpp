@@ -6,6 +6,7 @@
 #include "bench/fem/synthetic_model.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/fields.hpp"
+#include "fem/hex8.hpp"
 #include "fem_test_util.hpp"
 
 namespace fgs::fem {
@@ -74,6 +75,38 @@ TEST(ElasticSolver, PatchTestLinearFieldFromBoundaryDisplacements) {
   ASSERT_EQ(sol.status, core::SolveStatus::kConverged);
   // w = u - u_D must vanish: compare with the size of the interior loads it would otherwise carry.
   EXPECT_LT(norm(sol.displacement_mm), 1e-9 * norm(ud));
+}
+
+// The matrix-free operator (sum factorisation, eight elements per SIMD batch) against the assembly of
+// the dense element matrices of hex8.hpp: per-element E and nu, voids, and a slab whose element count
+// is not a multiple of the batch width.
+TEST(ElasticSolver, MatrixFreeOperatorMatchesDenseElementMatrices) {
+  ElasticProblem p = box(5, 3, 4, 0.7, 1.0f, 0.3f);
+  for (std::size_t e = 0; e < p.grid.size(); ++e) {
+    p.youngs_MPa[e] = (e % 7 == 3) ? 0.0f : float(std::pow(10.0, double((e * 37) % 11) * 0.6 - 1.0));
+    p.poisson[e] = 0.05f + 0.04f * float((e * 13) % 10);
+  }
+  std::vector<double> u(3 * num_nodes(p.grid));
+  for (std::size_t i = 0; i < u.size(); ++i) u[i] = std::sin(0.37 * double(i) + 0.2);
+  std::vector<double> dense(u.size(), 0.0);
+  for (int k = 0; k < p.grid.nz; ++k)
+    for (int j = 0; j < p.grid.ny; ++j)
+      for (int i = 0; i < p.grid.nx; ++i) {
+        const std::size_t e = std::size_t(i) + std::size_t(p.grid.nx) * (std::size_t(j) + std::size_t(p.grid.ny) * std::size_t(k));
+        if (p.youngs_MPa[e] == 0.0f) continue;
+        const hex8::Matrix24 ke = hex8::stiffness(p.youngs_MPa[e], p.poisson[e], p.grid.h);
+        std::size_t dof[24];
+        for (int a = 0; a < 8; ++a) {
+          const auto c = hex8::corner(a);
+          for (int d = 0; d < 3; ++d) dof[3 * a + d] = 3 * node_index(p.grid, i + c[0], j + c[1], k + c[2]) + std::size_t(d);
+        }
+        for (int r = 0; r < 24; ++r)
+          for (int c = 0; c < 24; ++c) dense[dof[r]] += ke(r, c) * u[dof[c]];
+      }
+  const std::vector<double> free = apply_stiffness(p, u);
+  std::vector<double> diff = free;
+  for (std::size_t i = 0; i < diff.size(); ++i) diff[i] -= dense[i];
+  EXPECT_LT(norm(diff), 1e-13 * norm(dense));
 }
 
 TEST(ElasticSolver, RigidBodyModesInNullSpace) {
