@@ -52,6 +52,27 @@ double dot(const Vec& a, const Vec& b, int nt) {
   return s;
 }
 
+// x += alpha p, r -= alpha q, returning |r|^2 (one pass; chunked like dot(), so the same value).
+double cg_update(double alpha, const Vec& p, const Vec& q, Vec& x, Vec& r, int nt) {
+  nt = threads_for(r.size(), nt);
+  const std::size_t n = r.size(), nchunks = (n + kChunk - 1) / kChunk;
+  std::vector<double> part(nchunks, 0.0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(nchunks); ++c) {
+    const std::size_t lo = std::size_t(c) * kChunk, hi = std::min(n, lo + kChunk);
+    double s = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      x[i] = alpha * p[i] + x[i];
+      r[i] = -alpha * q[i] + r[i];
+      s += r[i] * r[i];
+    }
+    part[std::size_t(c)] = s;
+  }
+  double s = 0.0;
+  for (double v : part) s += v;
+  return s;
+}
+
 // y = a*x + b*y
 void axpby(double a, const Vec& x, double b, Vec& y, int nt) {
   nt = threads_for(x.size(), nt);
@@ -137,14 +158,14 @@ struct Level {
   // transpose, rows = the coarser level's nodes. Scalar weights, applied per component.
   std::vector<std::uint32_t> p_ptr, p_col, r_ptr, r_col;
   std::vector<float> p_w, r_w;
-  mutable Vec x, b, r, d, t;                    // work vectors
+  mutable Vec x, b, d, t;                       // work vectors
   mutable Vec xs, bs;                           // W-cycle: saved x and b (coarse levels only)
 
   std::size_t bytes() const {
     auto v = [](const auto& c) { return c.capacity() * sizeof(c[0]); };
     return v(node_pos) + v(elems) + v(base) + v(enodes) + v(slab) + v(hlam) + v(hmu) + v(ke) + v(free) +
-           v(inv_diag) + v(p_ptr) + v(p_col) + v(r_ptr) + v(r_col) + v(p_w) + v(r_w) + v(x) + v(b) + v(r) +
-           v(d) + v(t) + v(xs) + v(bs);
+           v(inv_diag) + v(p_ptr) + v(p_col) + v(r_ptr) + v(r_col) + v(p_w) + v(r_w) + v(x) + v(b) + v(d) +
+           v(t) + v(xs) + v(bs);
   }
   std::size_t grid_node_of_cell(std::uint32_t e) const {
     const std::size_t i = e % std::uint32_t(nx), rest = e / std::uint32_t(nx);
@@ -366,8 +387,9 @@ FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_
   }
 }
 
-// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere.
-void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere when mask (else
+// y holds the unconstrained product there, for callers that scale by D^-1, which is 0 there).
+void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true) {
   nt = threads_for(L.ndof, nt);
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
@@ -388,9 +410,11 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt) {
           coarse_kernel(L.slab[k], L.slab[k + 1], L.enodes.data(), L.ke.data(), x.data(), y.data());
       }
     }
+    if (mask) {
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i)
-      if (!L.free[i]) y[i] = 0.0;
+      for (std::ptrdiff_t i = 0; i < n; ++i)
+        if (!L.free[i]) y[i] = 0.0;
+    }
   }
 }
 
@@ -445,45 +469,27 @@ void build_diagonal(Level& L, int nt, bool set_free) {
     }
 }
 
-// CSR of (row, col, weight) triplets sorted by row then col.
-void build_csr(std::vector<std::tuple<std::uint32_t, std::uint32_t, float>>& t, std::size_t rows,
+// CSR of (row, col, weight) triplets, ordered by row then col (then weight): a counting sort by row,
+// then a sort of each (short) row.
+void build_csr(const std::vector<std::tuple<std::uint32_t, std::uint32_t, float>>& t, std::size_t rows,
                std::vector<std::uint32_t>& ptr, std::vector<std::uint32_t>& col, std::vector<float>& w) {
-  std::sort(t.begin(), t.end());
   ptr.assign(rows + 1, 0);
+  for (const auto& e : t) ++ptr[std::get<0>(e) + 1];
+  for (std::size_t r = 0; r < rows; ++r) ptr[r + 1] += ptr[r];
+  std::vector<std::pair<std::uint32_t, float>> entry(t.size());
+  std::vector<std::uint32_t> fill(ptr.begin(), ptr.end() - 1);
+  for (const auto& e : t) entry[fill[std::get<0>(e)]++] = {std::get<1>(e), std::get<2>(e)};
   col.resize(t.size());
   w.resize(t.size());
-  for (std::size_t q = 0; q < t.size(); ++q) {
-    ++ptr[std::get<0>(t[q]) + 1];
-    col[q] = std::get<1>(t[q]);
-    w[q] = std::get<2>(t[q]);
+  for (std::size_t r = 0; r < rows; ++r) {
+    std::sort(entry.begin() + ptr[r], entry.begin() + ptr[r + 1]);
+    for (std::uint32_t q = ptr[r]; q < ptr[r + 1]; ++q) col[q] = entry[q].first, w[q] = entry[q].second;
   }
-  for (std::size_t r = 0; r < rows; ++r) ptr[r + 1] += ptr[r];
 }
 
 // Galerkin coarse level from fine level F; fills F's prolongation arrays.
-// operator_weights (matrix-free F only): interpolate each fine node between coarse nodes in proportion
-// to the stiffness on either side of it (see SolverOptions::operator_interpolation) instead of 1/2.
-Level coarsen(Level& F, int nt, bool operator_weights = false) {
+Level coarsen(Level& F, int nt) {
   Level C;
-  // Per fine node and direction, the stiffness (h mu) of the active elements on its minus and plus side.
-  std::vector<float> side;
-  if (operator_weights && F.matrix_free) {
-    side.assign(6 * F.nnodes, 0.0f);
-    std::uint32_t nodes[8];
-    for (std::size_t p = 0; p < F.elems.size(); ++p) {
-      F.element_nodes(p, nodes);
-      for (int a = 0; a < 8; ++a)
-        for (int d = 0; d < 3; ++d) side[6 * std::size_t(nodes[a]) + 2 * std::size_t(d) + std::size_t(((a >> d) & 1) ? 0 : 1)] += float(F.hmu[p]);
-    }
-  }
-  // Weight of the coarse node at offset delta in {-1, 0, 1} (coarse minus fine grid index) along d.
-  auto weight_1d = [&](std::size_t n, int d, int delta) {
-    if (delta == 0) return 1.0f;
-    if (side.empty()) return 0.5f;
-    const float lo = side[6 * n + 2 * std::size_t(d)], hi = side[6 * n + 2 * std::size_t(d) + 1];
-    if (!(lo > 0.0f && hi > 0.0f)) return 0.5f;  // a void side: the node copies handle the separation
-    return (delta > 0 ? hi : lo) / (lo + hi);
-  };
   set_grid(C, (F.nx + 1) / 2, (F.ny + 1) / 2, (F.nz + 1) / 2);
   const std::size_t ncell_f = std::size_t(F.nx) * std::size_t(F.ny) * std::size_t(F.nz);
   std::vector<std::uint32_t> cstart(ncell_f + 1, 0);
@@ -544,7 +550,7 @@ Level coarsen(Level& F, int nt, bool operator_weights = false) {
             const int di = int(g % F.nx1) - 2 * I, dj = int((g / F.nx1) % F.ny1) - 2 * J,
                       dk = int(g / (F.nx1 * F.ny1)) - 2 * K;
             if (std::abs(di) > 1 || std::abs(dj) > 1 || std::abs(dk) > 1) continue;
-            const float w = weight_1d(n, 0, -di) * weight_1d(n, 1, -dj) * weight_1d(n, 2, -dk);
+            const float w = (di ? 0.5f : 1.0f) * (dj ? 0.5f : 1.0f) * (dk ? 0.5f : 1.0f);
             ptrip.emplace_back(n, rcopy[r], w);
           }
         }
@@ -609,23 +615,11 @@ Level coarsen(Level& F, int nt, bool operator_weights = false) {
         bool all_free = true;
         for (int a = 0; a < 8; ++a)
           for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * std::size_t(nodes[a]) + std::size_t(d)];
-        // The child's prolongation block: the rows of P at its nodes, columns at the coarse corners.
-        Matrix24 g = tab.g[c];
-        if (!side.empty()) {
-          const std::uint32_t* corner_copy = &C.enodes[8 * std::size_t(v)];
-          for (int a = 0; a < 8; ++a)
-            for (int A = 0; A < 8; ++A) {
-              float w = 0.0f;
-              for (std::uint32_t q = F.p_ptr[nodes[a]]; q < F.p_ptr[nodes[a] + 1]; ++q)
-                if (F.p_col[q] == corner_copy[A]) w = F.p_w[q];
-              for (int d = 0; d < 3; ++d) g(3 * a + d, 3 * A + d) = w;
-            }
-        }
-        if (all_free && g == tab.g[c]) {
+        if (all_free) {
           kc.noalias() += F.hlam[p] * tab.lam[c] + F.hmu[p] * tab.mu[c];
         } else {
           const Matrix24 kf = fine_element_matrix(F, p);
-          kc.noalias() += g.transpose() * kf * g;
+          kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
         }
       } else {
         const Matrix24 kf = element_matrix(F, p);
@@ -686,10 +680,16 @@ double hash_unit(std::uint64_t i) {
 
 // Largest eigenvalue of D^-1 A by Lanczos (from Jacobi-PCG coefficients), a few steps.
 double estimate_lmax(const Level& L, int nt, int steps = 12) {
-  Vec b(L.ndof), x(L.ndof, 0.0), r, z(L.ndof), p, q;
-  for (std::size_t i = 0; i < L.ndof; ++i) b[i] = L.free[i] ? hash_unit(i) : 0.0;
-  r = b;
-  for (std::size_t i = 0; i < L.ndof; ++i) z[i] = L.inv_diag[i] * r[i];
+  const int ntl = threads_for(L.ndof, nt);
+  const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
+  Vec r(L.ndof), z(L.ndof), p, q;
+  auto scale = [&] {  // z = D^-1 r
+#pragma omp parallel for schedule(static) num_threads(ntl)
+    for (std::ptrdiff_t i = 0; i < n; ++i) z[i] = L.inv_diag[i] * r[i];
+  };
+#pragma omp parallel for schedule(static) num_threads(ntl)
+  for (std::ptrdiff_t i = 0; i < n; ++i) r[i] = L.free[i] ? hash_unit(std::uint64_t(i)) : 0.0;
+  scale();
   p = z;
   double rz = dot(r, z, nt);
   std::vector<double> alpha, beta;
@@ -700,7 +700,7 @@ double estimate_lmax(const Level& L, int nt, int steps = 12) {
     const double a = rz / pq;
     alpha.push_back(a);
     axpby(-a, q, 1.0, r, nt);
-    for (std::size_t i = 0; i < L.ndof; ++i) z[i] = L.inv_diag[i] * r[i];
+    scale();
     const double rz_new = dot(r, z, nt);
     const double bt = rz_new / rz;
     beta.push_back(bt);
@@ -813,9 +813,7 @@ PcgResult pcg(const LinearMap& op, const LinearMap& prec, const std::vector<doub
       return res;
     }
     const double alpha = rz / pq;
-    axpby(alpha, p, 1.0, x, nt);
-    axpby(-alpha, q, 1.0, r, nt);
-    rnorm = std::sqrt(dot(r, r, nt));
+    rnorm = std::sqrt(cg_update(alpha, p, q, x, r, nt));
     res.iterations = it;
     res.relative_residual = rnorm / bnorm;
     if (rnorm <= rtol * bnorm) {
@@ -882,7 +880,7 @@ struct ElasticSolver::Impl {
         Level& F = levels.back();
         if (F.nx == 1 && F.ny == 1 && F.nz == 1) break;
         const std::size_t fine_free = F.free_count;
-        Level C = coarsen(F, nt, opt.operator_interpolation && levels.size() == 1);
+        Level C = coarsen(F, nt);
         const bool stalled = 4 * C.free_count > 3 * fine_free;  // coarsening no longer pays
         levels.push_back(std::move(C));
         if (stalled) break;
@@ -891,7 +889,7 @@ struct ElasticSolver::Impl {
       factor_coarsest();
       build_stiff_block(pb);
       for (auto& lv : levels) {
-        lv.x.resize(lv.ndof), lv.b.resize(lv.ndof), lv.r.resize(lv.ndof);
+        lv.x.resize(lv.ndof), lv.b.resize(lv.ndof);
         if (&lv != &levels.back()) lv.d.resize(lv.ndof), lv.t.resize(lv.ndof);
         if (opt.cycle == Cycle::kW && &lv != &levels.front() && &lv != &levels.back())
           lv.xs.resize(lv.ndof), lv.bs.resize(lv.ndof);
@@ -1051,29 +1049,30 @@ struct ElasticSolver::Impl {
     const double hi = 1.1 * L.lmax, lo = L.lmax / opt.smoother_range;
     const double theta = 0.5 * (hi + lo), delta = 0.5 * (hi - lo);
     const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
-    auto residual = [&] {  // r = D^-1 (b - A x)
-      level_apply(L, L.x, L.t, nt);
-#pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * (L.b[i] - L.t[i]);
-    };
-    if (zero_init) {
-#pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::ptrdiff_t i = 0; i < n; ++i) L.r[i] = L.inv_diag[i] * L.b[i], L.x[i] = 0.0;
-    } else {
-      residual();
-    }
+    // Each step is one operator application and one fused pass: d = c1 d + c2 D^-1 (b - A x); x += d.
+    // The products are left unmasked: D^-1 is 0 on non-free dofs.
     const double sigma = theta / delta;
     double rho = 1.0 / sigma;
+    if (zero_init) {
 #pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = L.r[i] / theta;
-    for (int k = 1; k <= opt.smoother_degree; ++k) {
-      axpby(1.0, L.d, 1.0, L.x, nt);
-      if (k == opt.smoother_degree) break;
-      residual();
+      for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = (L.inv_diag[i] * L.b[i]) / theta, L.x[i] = L.d[i];
+    } else {
+      level_apply(L, L.x, L.t, nt, false);
+#pragma omp parallel for schedule(static) num_threads(nt)
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        L.d[i] = (L.inv_diag[i] * (L.b[i] - L.t[i])) / theta;
+        L.x[i] += L.d[i];
+      }
+    }
+    for (int k = 2; k <= opt.smoother_degree; ++k) {
+      level_apply(L, L.x, L.t, nt, false);
       const double rho_new = 1.0 / (2.0 * sigma - rho);
       const double c1 = rho_new * rho, c2 = 2.0 * rho_new / delta;
 #pragma omp parallel for schedule(static) num_threads(nt)
-      for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = c1 * L.d[i] + c2 * L.r[i];
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        L.d[i] = c1 * L.d[i] + c2 * (L.inv_diag[i] * (L.b[i] - L.t[i]));
+        L.x[i] += L.d[i];
+      }
       rho = rho_new;
     }
   }
