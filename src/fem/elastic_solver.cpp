@@ -20,7 +20,6 @@ namespace {
 
 using hex8::Matrix24;
 using hex8::Vector24;
-using Matrix24f = Eigen::Matrix<float, 24, 24>;
 using Vec = std::vector<double>;
 
 int resolve_threads(int threads) { return threads > 0 ? threads : std::max(1, omp_get_max_threads()); }
@@ -81,18 +80,6 @@ void axpby(double a, const Vec& x, double b, Vec& y, int nt) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// Unconstrained matrix-free fine operator pieces.
-struct StackedUnit {
-  Eigen::Matrix<double, 48, 24> k;  // [K_lambda; K_mu]
-  StackedUnit() {
-    k.topRows<24>() = hex8::unit_lambda_stiffness();
-    k.bottomRows<24>() = hex8::unit_mu_stiffness();
-  }
-};
-const Eigen::Matrix<double, 48, 24>& stacked_unit() {
-  static const StackedUnit s;
-  return s.k;
-}
 
 
 // Trilinear prolongation weights inside one coarse cell: W_c(a, A) for child c (fine element at offset
@@ -149,7 +136,7 @@ struct Level {
   std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
   std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
-  std::vector<float> ke;                        // coarse: 576 per element (column-major), single precision
+  std::vector<float> ke;                        // coarse: kPacked per element (packed upper triangle, float)
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
@@ -241,7 +228,7 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
   }
 }
 
-// Element kernels over a range of elements, compiled for AVX2/FMA and a generic target (runtime
+// Element kernels over a range of elements, compiled for AVX-512, AVX2/FMA and a generic target (runtime
 // dispatch); plain loops so the compiler vectorises the fixed-size products.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define FGS_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
@@ -268,6 +255,8 @@ inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t
                                                      const std::size_t* off, const double* x, double* y) {
   const T ga = T(0.5 + 0.5 / std::sqrt(3.0)), gb = T(1) - ga;  // N_s(g) = ga if s == g else gb
   auto node = [](int d, int bd, int s1, int s2) { return edge_node(d, bd, s1, s2); };
+  // The small loops are unrolled so that every index but the lane is a compile-time constant, which
+  // lets the lane loops vectorise (about 1.6x on the defect model).
   for (std::size_t p = p0; p < p1; p += B) {
     const int n = int(std::min<std::size_t>(B, p1 - p));
     alignas(64) T u[24][B], f[24][B], lam[B], mu[B];
@@ -366,21 +355,34 @@ FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t*
 }
 
 
-// y += sum_e K_e x_e for positions [p0, p1); ke: 576 single-precision entries per element, column-major
-// (coarse levels only precondition; float halves the bytes streamed and doubles the SIMD width).
-// en: 8 nodes per element.
+// Coarse element matrices are symmetric and stored packed: the upper triangle by columns, column j
+// (rows 0..j) at offset j (j + 1) / 2, in single precision (coarse levels only precondition). The
+// kernel streams these bytes, so packing and float together cut its traffic to a quarter.
+constexpr std::size_t kPacked = 300;
+constexpr std::size_t packed_index(int row, int col) { return std::size_t(col) * std::size_t(col + 1) / 2 + std::size_t(row); }
+
+// y += sum_e K_e x_e for positions [p0, p1); ke: kPacked floats per element; en: 8 nodes per element.
 FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const float* ke,
                               const double* x, double* y) {
   for (std::size_t p = p0; p < p1; ++p) {
     float xe[24], t[24];
     const std::uint32_t* nodes = en + 8 * p;
-    const float* k = ke + 576 * p;
+    const float* k = ke + kPacked * p;
     for (int a = 0; a < 8; ++a)
       for (int c = 0; c < 3; ++c) xe[3 * a + c] = float(x[3 * std::size_t(nodes[a]) + c]);
     for (int r = 0; r < 24; ++r) t[r] = 0.0f;
-    for (int c = 0; c < 24; ++c) {
-      const float v = xe[c];
-      for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * v;
+    // Column j serves twice: t[0..j) += K(0..j, j) x_j (upper part) and t_j += K(0..j, j) . x[0..j)
+    // (its transpose, the lower part).
+#pragma GCC unroll 24
+    for (int j = 0; j < 24; ++j) {
+      const float* col = k + packed_index(0, j);
+      const float v = xe[j];
+      float s = 0.0f;
+      for (int r = 0; r < j; ++r) {
+        t[r] += col[r] * v;
+        s += col[r] * xe[r];
+      }
+      t[j] += col[j] * v + s;
     }
     for (int a = 0; a < 8; ++a)
       for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += double(t[3 * a + c]);
@@ -434,7 +436,12 @@ Matrix24 fine_element_matrix(const Level& L, std::size_t p) {
 
 // Element matrix of element p on any level (coarse ones widened from single precision).
 Matrix24 element_matrix(const Level& L, std::size_t p) {
-  return L.matrix_free ? fine_element_matrix(L, p) : Matrix24(Eigen::Map<const Matrix24f>(&L.ke[576 * p]).cast<double>());
+  if (L.matrix_free) return fine_element_matrix(L, p);
+  Matrix24 k;
+  const float* e = &L.ke[kPacked * p];
+  for (int c = 0; c < 24; ++c)
+    for (int r = 0; r <= c; ++r) k(r, c) = k(c, r) = double(e[packed_index(r, c)]);
+  return k;
 }
 
 // Diagonal of the level operator, inverted on free dofs; free mask for coarse levels (diag > 0).
@@ -447,7 +454,7 @@ void build_diagonal(Level& L, int nt, bool set_free) {
       for (int c = 0; c < 3; ++c) {
         const int l = 3 * a + c;
         const double v = L.matrix_free ? L.hlam[p] * kl(l, l) + L.hmu[p] * km(l, l)
-                                       : L.ke[576 * p + std::size_t(l) * 24 + std::size_t(l)];
+                                       : L.ke[kPacked * p + packed_index(l, l)];
         diag[3 * std::size_t(nodes[a]) + std::size_t(c)] += v;
       }
   });
@@ -600,7 +607,7 @@ Level coarsen(Level& F, int nt) {
   ecopy.shrink_to_fit();
   build_slabs(C);
 
-  C.ke.assign(576 * nv, 0.0);
+  C.ke.assign(kPacked * nv, 0.0f);
   const auto& tab = child_tables();
 #pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
   for (std::ptrdiff_t v = 0; v < std::ptrdiff_t(nv); ++v) {
@@ -627,7 +634,9 @@ Level coarsen(Level& F, int nt) {
         kc.noalias() += tab.g[c].transpose() * t;
       }
     }
-    Eigen::Map<Matrix24f>(&C.ke[576 * std::size_t(v)]) = (0.5 * (kc + kc.transpose())).cast<float>();
+    float* e = &C.ke[kPacked * std::size_t(v)];
+    for (int c = 0; c < 24; ++c)
+      for (int r = 0; r <= c; ++r) e[packed_index(r, c)] = float(0.5 * (kc(r, c) + kc(c, r)));
   }
   build_diagonal(C, nt, true);
   return C;
@@ -1014,29 +1023,18 @@ struct ElasticSolver::Impl {
   void stiff_block_correct() const {
     if (!blk) return;
     const Level& L = levels[blk_level];
-    const double* k48 = stacked_unit().data();
     for (std::size_t i = 0; i < blk_dofs.size(); ++i) blk_r[std::int64_t(i)] = L.b[blk_dofs[i]];
     std::uint32_t nodes[8];
     for (std::uint32_t p : blk_elems) {  // blk_r -= (A x) on the block rows
-      double xe[24], t[48];
+      Vector24 xe;
       L.element_nodes(p, nodes);
       for (int a = 0; a < 8; ++a)
-        for (int c = 0; c < 3; ++c) xe[3 * a + c] = L.x[3 * std::size_t(nodes[a]) + std::size_t(c)];
-      if (L.matrix_free) {
-        for (int r = 0; r < 48; ++r) t[r] = 0.0;
-        for (int c = 0; c < 24; ++c)
-          for (int r = 0; r < 48; ++r) t[r] += k48[48 * c + r] * xe[c];
-        for (int r = 0; r < 24; ++r) t[r] = L.hlam[p] * t[r] + L.hmu[p] * t[24 + r];
-      } else {
-        const float* k = &L.ke[576 * std::size_t(p)];
-        for (int r = 0; r < 24; ++r) t[r] = 0.0;
-        for (int c = 0; c < 24; ++c)
-          for (int r = 0; r < 24; ++r) t[r] += k[24 * c + r] * xe[c];
-      }
+        for (int c = 0; c < 3; ++c) xe(3 * a + c) = L.x[3 * std::size_t(nodes[a]) + std::size_t(c)];
+      const Vector24 t = element_matrix(L, p) * xe;
       for (int a = 0; a < 8; ++a)
         for (int c = 0; c < 3; ++c) {
           const std::int32_t q = blk_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
-          if (q >= 0) blk_r[q] -= t[3 * a + c];
+          if (q >= 0) blk_r[q] -= t(3 * a + c);
         }
     }
     blk_x = blk->solve(blk_r);

@@ -81,7 +81,7 @@ TEST(ElasticSolver, PatchTestLinearFieldFromBoundaryDisplacements) {
 // the dense element matrices of hex8.hpp: per-element E and nu, voids, and a slab whose element count
 // is not a multiple of the batch width.
 TEST(ElasticSolver, MatrixFreeOperatorMatchesDenseElementMatrices) {
-  ElasticProblem p = box(5, 3, 4, 0.7, 1.0f, 0.3f);
+  ElasticProblem p = box(11, 3, 4, 0.7, 1.0f, 0.3f);
   for (std::size_t e = 0; e < p.grid.size(); ++e) {
     p.youngs_MPa[e] = (e % 7 == 3) ? 0.0f : float(std::pow(10.0, double((e * 37) % 11) * 0.6 - 1.0));
     p.poisson[e] = 0.05f + 0.04f * float((e * 13) % 10);
