@@ -1,1 +1,1 @@
-fgs_module(core)
+fgs_module(core DEPS ${CMAKE_DL_LIBS})

@@ -13,6 +13,7 @@
 #include <string>
 #include <tuple>
 
+#include "core/blas_threads.hpp"
 #include "fem/hex8.hpp"
 
 namespace fgs::fem {
@@ -1007,7 +1008,8 @@ struct ElasticSolver::Impl {
     trip.clear();
     trip.shrink_to_fit();
     blk = std::make_unique<Cholmod>();
-    blk->setMode(Eigen::CholmodSimplicialLLt);
+    blk->setMode(Eigen::CholmodSupernodalLLt);
+    core::use_single_threaded_blas();
     blk->compute(a);
     if (blk->info() != Eigen::Success) {
       blk.reset();

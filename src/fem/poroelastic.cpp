@@ -1,5 +1,6 @@
 #include "fem/poroelastic.hpp"
 
+#include "core/blas_threads.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/hex8.hpp"
 
@@ -492,6 +493,7 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   if (schur == PoroSchurApproximation::kSparse && np > 0) {
     pchol = std::make_unique<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>>();
     pchol->setMode(Eigen::CholmodSupernodalLLt);
+    core::use_single_threaded_blas();
     pchol->compute(m);
     if (pchol->info() != Eigen::Success) pchol.reset();  // not positive definite in floating point
   }
