@@ -255,7 +255,7 @@ inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t
                                                      const double* hl, const double* hm,
                                                      const std::size_t* off, const double* x, double* y) {
   const T ga = T(0.5 + 0.5 / std::sqrt(3.0)), gb = T(1) - ga;  // N_s(g) = ga if s == g else gb
-  auto node = [](int d, int bd, int s1, int s2) { return edge_node(d, bd, s1, s2); };
+  constexpr auto node = edge_node;
   // The small loops are unrolled so that every index but the lane is a compile-time constant, which
   // lets the lane loops vectorise (about 1.6x on the defect model).
   for (std::size_t p = p0; p < p1; p += B) {

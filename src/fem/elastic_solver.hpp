@@ -61,8 +61,9 @@ struct SolverOptions {
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate
   /// and its screws) whose bending the coarse trilinear spaces represent poorly. 0 disables it (the
-  /// default: on the defect model at 0.5 mm it cuts the iterations 78 -> 38 on the fine level, but its
-  /// factor costs more than that saves; on coarse level 2, 78 -> 63 for ~10 % less CPU); in [0, 1].
+  /// default: on the defect model at 0.5 mm it cuts the iterations 78 -> 38 on the fine level, but the
+  /// solve takes 15.4 s instead of 5.2 s; on coarse level 2, 78 -> 63 for 5.7 s; bench/fem/README.md);
+  /// in [0, 1]. The block is factored supernodally.
   double stiff_block_fraction = 0.0;
   /// The block is skipped when it would hold more than this fraction of its level's free dofs, in (0, 1].
   double stiff_block_max_share = 0.25;
