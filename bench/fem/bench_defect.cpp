@@ -16,6 +16,10 @@
 // Usage: bench_defect [--design designs/radial_type1.toml] [--defect designs/defects/ovine_femur_30mm.toml]
 //        [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 20000] [--no-jacobi] [--no-mg]
 //        [--degree D] [--range R] [--coarse N] [--block F] [--block-level L] [--wcycle] [--baseline] [--repeat N]
+//        [--write-poro FILE]
+//   --write-poro FILE: also write the day-0 poroelastic problem of the first element size (1 s ramp in two
+//   steps, as the regeneration loop) and its per-element pore fraction, in the stored-model format that
+//   PoroBench.DISABLED_StoredModelStudy (tests/fem/test_poro_bench.cpp) reads via FGS_PORO_PROBLEM.
 // Sample (from the repository root):
 //   OMP_WAIT_POLICY=passive build/bench/fem/bench_defect --h 1.0,0.5 --threads 2
 #include <malloc.h>
@@ -32,6 +36,7 @@
 
 #include "core/error.hpp"
 #include "defect/fe_problem.hpp"
+#include "defect/materials.hpp"
 #include "evaluate/scaffold_case.hpp"
 #include "evaluate/stress_analysis.hpp"
 #include "fem/elastic_solver.hpp"
@@ -107,9 +112,41 @@ void print(double h, const char* name, const fgs::fem::SolverOptions& o, const R
 
 }  // namespace
 
+// The stored-model format of tests/fem/test_poro_bench.cpp: grid dims (3 int32), h and origin (4 double),
+// then length-prefixed (uint64) arrays, the ramp (double, int32) and the pore fraction per element.
+template <class T>
+void write_array(std::ofstream& f, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  f.write(reinterpret_cast<const char*>(&n), 8);
+  f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(n * sizeof(T)));
+}
+
+bool write_poro_model(const std::string& path, const fgs::fem::PoroelasticProblem& p,
+                      const std::vector<float>& pore_fraction) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    const auto& g = p.solid.grid;
+    const int dims[3] = {g.nx, g.ny, g.nz};
+    const double hv[4] = {g.h, g.origin[0], g.origin[1], g.origin[2]};
+    f.write(reinterpret_cast<const char*>(dims), sizeof dims);
+    f.write(reinterpret_cast<const char*>(hv), sizeof hv);
+    write_array(f, p.solid.youngs_MPa), write_array(f, p.solid.poisson), write_array(f, p.solid.fixed);
+    write_array(f, p.solid.force_N), write_array(f, p.permeability_mm4_per_Ns), write_array(f, p.biot_alpha);
+    write_array(f, p.storage_per_MPa), write_array(f, p.porosity), write_array(f, p.drained);
+    const int steps = p.time_steps;
+    f.write(reinterpret_cast<const char*>(&p.ramp_time_s), 8);
+    f.write(reinterpret_cast<const char*>(&steps), 4);
+    write_array(f, pore_fraction);
+    if (!f) return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
 int main(int argc, char** argv) {
   using namespace fgs;
   std::string design_path = "designs/radial_type1.toml", defect_path = "designs/defects/ovine_femur_30mm.toml";
+  std::string poro_path;  // --write-poro
   std::vector<double> hs{1.0, 0.5};
   fem::SolverOptions opt;
   opt.threads = 2;
@@ -129,6 +166,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--block-level") && has) opt.stiff_block_level = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--block") && has) opt.stiff_block_fraction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--repeat") && has) repeat = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--write-poro") && has) poro_path = argv[++i];
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;
     else if (!std::strcmp(argv[i], "--no-mg")) mg = false;
     else if (!std::strcmp(argv[i], "--baseline")) baseline = true;
@@ -164,6 +202,14 @@ int main(int argc, char** argv) {
       const fem::ElasticProblem p = defect::make_elastic_problem(c.model, k, props);
       std::printf("{\"element_mm\":%.4g,\"grid\":[%d,%d,%d],\"nodes\":%zu}\n", h, p.grid.nx, p.grid.ny, p.grid.nz,
                   fem::num_nodes(p.grid));
+      if (!poro_path.empty() && h == hs.front()) {
+        const auto pore = defect::label_fraction(c.model.lattice, c.model.labels, k, std::uint8_t(core::Label::kPore));
+        if (!write_poro_model(poro_path, defect::make_poroelastic_problem(c.model, k, props, 1.0, 2), pore)) {
+          std::fprintf(stderr, "%s: cannot write the poroelastic model\n", poro_path.c_str());
+          return 1;
+        }
+        std::printf("{\"poroelastic_model\":\"%s\"}\n", poro_path.c_str());
+      }
       // 3. Multigrid-PCG and Jacobi-PCG at the same tolerance.
       double mg_total = 0.0, mg_solve = 0.0, mg_cpu = 0.0;
       if (baseline) {  // the default multigrid (V-cycle, degree 2, no stiff block) beside a variant

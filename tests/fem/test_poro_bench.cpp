@@ -298,8 +298,9 @@ TEST(PoroBench, DISABLED_LooseToleranceFieldError) {
 namespace {
 /// A poroelastic problem of the evaluator, stored to a file: the day-N problem is
 /// defect::make_poroelastic_problem(model, k, moving average of the RegenerationState history saved by a
-/// checkpoint hook on day N-1, ramp 1 s, 2 steps), with label_fraction(kPore) per element. No program in
-/// the repository writes it yet (the fem tests cannot link the defect module); the format is
+/// checkpoint on day N-1, ramp 1 s, 2 steps), with label_fraction(kPore) per element.
+/// `bench_defect --design D --h 1.0 --no-jacobi --write-poro FILE` writes the day-0 problem (the fem
+/// tests cannot link the defect module, so the writer lives in bench/fem); the format is
 /// (binary: nx ny nz (int32), h and origin (double),
 /// then the arrays of PoroelasticProblem in declaration order, each as uint64 count + raw values, ramp
 /// time (double), steps (int32), and per element the fraction of pore sites (float)).
