@@ -110,7 +110,6 @@ void print(double h, const char* name, const fgs::fem::SolverOptions& o, const R
   std::fflush(stdout);
 }
 
-}  // namespace
 
 // The stored-model format of tests/fem/test_poro_bench.cpp: grid dims (3 int32), h and origin (4 double),
 // then length-prefixed (uint64) arrays, the ramp (double, int32) and the pore fraction per element.
@@ -138,10 +137,18 @@ bool write_poro_model(const std::string& path, const fgs::fem::PoroelasticProble
     f.write(reinterpret_cast<const char*>(&p.ramp_time_s), 8);
     f.write(reinterpret_cast<const char*>(&steps), 4);
     write_array(f, pore_fraction);
-    if (!f) return false;
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      return false;
+    }
   }
-  return std::rename(tmp.c_str(), path.c_str()) == 0;
+  if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
+  std::remove(tmp.c_str());
+  return false;
 }
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace fgs;
@@ -171,7 +178,6 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-mg")) mg = false;
     else if (!std::strcmp(argv[i], "--baseline")) baseline = true;
     else if (!std::strcmp(argv[i], "--wcycle")) opt.cycle = fem::Cycle::kW;
-    else if (!std::strcmp(argv[i], "--operator-interpolation")) opt.operator_interpolation = true;
     else {
       std::fprintf(stderr, "unknown or incomplete option %s\n", argv[i]);
       return 2;

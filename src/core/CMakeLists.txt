@@ -1,1 +1,1 @@
-fgs_module(core DEPS ${CMAKE_DL_LIBS})
+fgs_module(core DEPS OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})

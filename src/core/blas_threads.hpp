@@ -10,7 +10,8 @@
 namespace fgs::core {
 
 /// Sets the OpenBLAS thread count to 1 if the BLAS linked at run time is OpenBLAS (looked up by
-/// name, so any other BLAS is left as it is). Idempotent and thread-safe; call before a factorisation.
+/// name, so any other BLAS is left as it is); the caller's OpenMP thread count is kept. The setting
+/// is process-wide and permanent. Idempotent and thread-safe; call before a factorisation.
 void use_single_threaded_blas();
 
 }  // namespace fgs::core

@@ -81,8 +81,6 @@ void axpby(double a, const Vec& x, double b, Vec& y, int nt) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-
-
 // Trilinear prolongation weights inside one coarse cell: W_c(a, A) for child c (fine element at offset
 // c in {0,1}^3 inside the coarse element), fine local node a, coarse local node A. As G_c = W_c (x) I3.
 Matrix24 child_prolongation(int child) {
@@ -125,7 +123,8 @@ const ChildTables& child_tables() {
 // copies of grid nodes: a coarse grid node gets one copy per connected piece of active fine elements in
 // the support of its hat function, so parts separated by a thin void (a plate beside a bone) are not
 // glued together by the coarse space. Each coarse element (a coarse cell and one copy per corner) stores
-// a dense 24x24 Galerkin matrix. Vectors have 3 entries per node and are 0 on non-free dofs.
+// its 24x24 Galerkin matrix as a packed single-precision upper triangle (kPacked floats). Vectors have 3
+// entries per node and are 0 on non-free dofs.
 struct Level {
   int nx = 0, ny = 0, nz = 0;                  // cells
   std::size_t nx1 = 0, ny1 = 0, nz1 = 0;        // grid nodes per direction
@@ -242,7 +241,7 @@ constexpr int edge_node(int d, int bd, int s1, int s2) {
   return (bd << d) | (s1 << (d == 0 ? 1 : 0)) | (s2 << (d == 2 ? 1 : 2));
 }
 
-// y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1), hex8.hpp's unit matrices.
+// y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1) (K_lambda, K_mu of hex8.hpp).
 // Sum-factorised element product for a batch of up to B elements at once, one SIMD lane per element:
 // the exact 2x2x2-Gauss result of (hl K_lambda + hm K_mu) x_e in about 560 operations per element
 // instead of the 2 x 1,152 of the dense 48 x 24 product. On the unit cube the derivative along d of a
@@ -929,17 +928,24 @@ struct ElasticSolver::Impl {
           if (id[arow] >= 0 && id[bcol] >= 0 && id[arow] >= id[bcol] && ke(arow, bcol) != 0.0)
             trip.emplace_back(int(id[arow]), int(id[bcol]), ke(arow, bcol));
     }
-    // A tiny relative shift keeps the factorisation defined if the Galerkin operator is singular on a
-    // direction that prolongation maps to zero (harmless: that direction never reaches the fine grid).
-    for (std::size_t i = 0; i < L.ndof; ++i)
-      if (coarse_index[i] >= 0) trip.emplace_back(int(coarse_index[i]), int(coarse_index[i]), 1e-10 / L.inv_diag[i]);
-    Eigen::SparseMatrix<double> a(m, m);
-    a.setFromTriplets(trip.begin(), trip.end());
-    coarse = std::make_unique<Cholmod>();
-    coarse->setMode(Eigen::CholmodSimplicialLLt);
-    coarse->compute(a);
-    coarse_ok = coarse->info() == Eigen::Success;
-    coarse_bytes = std::size_t(coarse->cholmod().memory_inuse) + std::size_t(a.nonZeros()) * 12;
+    Eigen::SparseMatrix<double> base(m, m);
+    base.setFromTriplets(trip.begin(), trip.end());
+    // A small relative diagonal shift keeps the factorisation defined if the Galerkin operator is
+    // singular on a direction that prolongation maps to zero (harmless: that direction never reaches
+    // the fine grid), or slightly indefinite because the coarse matrices are rounded to single
+    // precision (at contrasts of 1e8 and more the rounding of the stiff entries exceeds the soft
+    // eigenvalues). The smallest shift that factors is kept.
+    for (double shift : {1e-10, 1e-7, 1e-5}) {
+      Eigen::SparseMatrix<double> a = base;
+      for (std::size_t i = 0; i < L.ndof; ++i)
+        if (coarse_index[i] >= 0) a.coeffRef(coarse_index[i], coarse_index[i]) += shift / L.inv_diag[i];
+      coarse = std::make_unique<Cholmod>();
+      coarse->setMode(Eigen::CholmodSimplicialLLt);
+      coarse->compute(a);
+      coarse_ok = coarse->info() == Eigen::Success;
+      if (coarse_ok) break;
+    }
+    coarse_bytes = std::size_t(coarse->cholmod().memory_inuse) + std::size_t(base.nonZeros()) * 12;
     cb.resize(m), cx.resize(m);
   }
 

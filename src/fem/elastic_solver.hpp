@@ -9,11 +9,12 @@
 /// the coarse grid nodes, one per connected piece of active fine elements inside the node's trilinear hat
 /// support, so bodies separated by a thin void (a plate beside a bone) are not glued together by the
 /// coarse space. Prolongation is trilinear interpolation onto those copies; the coarse operator is the
-/// Galerkin product P^T A P, stored as one dense 24 x 24 matrix per coarse element (a coarse cell with
-/// one copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
+/// Galerkin product P^T A P, stored as one 24 x 24 matrix per coarse element (a coarse cell with one
+/// copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
-/// The coarse matrices are stored and applied in single precision (they only precondition; half the
-/// bytes streamed); the fine level and PCG stay double.
+/// The coarse matrices are stored as packed single-precision upper triangles and applied in single
+/// precision (they only precondition; a quarter of the bytes streamed); the fine level and PCG stay
+/// double.
 /// On one level (the fine one by default) an optional stiff-body block (the dofs around the stiffest
 /// elements, e.g. a steel plate and screws) is solved exactly between the Chebyshev smoother and the
 /// coarse correction, in mirrored order after it, so the cycle stays symmetric positive definite.
@@ -52,11 +53,6 @@ struct SolverOptions {
   Cycle cycle = Cycle::kV;           ///< multigrid cycle
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
-  /// Operator-dependent prolongation from the first coarse level to the fine grid: a fine node between
-  /// two coarse nodes takes weights in proportion to the stiffness of the elements on either side of it
-  /// (1/2 each where they are alike or one side is void), so a node on a titanium strut or the plate
-  /// follows the stiff side rather than the 1e6-times softer tissue beside it.
-  bool operator_interpolation = false;
   /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate

@@ -38,8 +38,11 @@ pore_end_mm = 1.3
 variable = "cell_size"
 )";
 
+// This test's own folder: ctest -j runs the tests of this file as concurrent processes, which must not
+// share the captured stderr or the input files.
 fs::path scratch() {
-  fs::path p = fs::path(FGS_BINARY_DIR) / "test_generate_scratch";
+  fs::path p = fs::path(FGS_BINARY_DIR) / "test_generate_scratch" /
+               ::testing::UnitTest::GetInstance()->current_test_info()->name();
   fs::create_directories(p);
   return p;
 }
@@ -121,9 +124,9 @@ TEST(Generate, BadInputExitsTwoAndWritesNothing) {
   EXPECT_EQ(run("generate " + (dir / "infeasible.toml").string() + " --out " + out.string()), 2);
   EXPECT_NE(read_bytes(dir / "stderr.txt").find("min_pore_mm"), std::string::npos);
   EXPECT_FALSE(fs::exists(out));
-  // Bad option value.
-  EXPECT_EQ(run("generate " + (dir / "../test_generate_scratch/small.toml").string() + " --voxel-mm 0 --out " +
-                out.string()),
-            2);
+  // Bad option value (on a valid design, so that the option is what fails).
+  write_text(dir / "small.toml", kSmall);
+  EXPECT_EQ(run("generate " + (dir / "small.toml").string() + " --voxel-mm 0 --out " + out.string()), 2);
+  EXPECT_NE(read_bytes(dir / "stderr.txt").find("voxel"), std::string::npos) << read_bytes(dir / "stderr.txt");
   EXPECT_FALSE(fs::exists(out));
 }

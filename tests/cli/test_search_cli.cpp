@@ -13,9 +13,15 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path kTmp = fs::path(FGS_BINARY_DIR) / "test-search-cli";
 
+// This test's own folder: ctest -j runs the tests of this file as concurrent processes, which must not
+// share the study file or the captured stderr.
+fs::path own_dir() {
+  return kTmp / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+}
+
 int run(const std::string& args, std::string* err) {
-  fs::create_directories(kTmp);
-  const fs::path log = kTmp / "stderr.txt";
+  fs::create_directories(own_dir());
+  const fs::path log = own_dir() / "stderr.txt";
   const std::string cmd = std::string(FGS_EXE) + " " + args + " 2> " + log.string() + " > /dev/null";
   const int status = std::system(cmd.c_str());
   std::ifstream in(log);
@@ -34,14 +40,14 @@ fs::path study_with(const std::string& from, const std::string& to) {
   EXPECT_NE(at, std::string::npos);
   text.replace(at, from.size(), to);
   // Keep relative paths valid: write beside the provided studies' folder level.
-  const fs::path p = kTmp / "studies" / "bad.toml";
+  const fs::path dir = own_dir(), p = dir / "studies" / "bad.toml";
   fs::create_directories(p.parent_path());
   std::ofstream(p) << text;
-  fs::create_directories(kTmp / "defects");
+  fs::create_directories(dir / "defects");
   fs::copy_file(fs::path(FGS_SOURCE_DIR) / "designs/defects/ovine_femur_30mm.toml",
-                kTmp / "defects/ovine_femur_30mm.toml", fs::copy_options::overwrite_existing);
+                dir / "defects/ovine_femur_30mm.toml", fs::copy_options::overwrite_existing);
   for (const char* d : {"axial_type1.toml", "axial_type2.toml", "axial_uniform.toml"})
-    fs::copy_file(fs::path(FGS_SOURCE_DIR) / "designs" / d, kTmp / d,
+    fs::copy_file(fs::path(FGS_SOURCE_DIR) / "designs" / d, dir / d,
                   fs::copy_options::overwrite_existing);
   return p;
 }

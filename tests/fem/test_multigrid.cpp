@@ -62,8 +62,8 @@ TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
         const std::vector<double> u = random_free(s, seed), v = random_free(s, 100 + seed);
         s.apply_preconditioner(u, bu);
         s.apply_preconditioner(v, bv);
-        // The cycle computes in single precision, so it is symmetric to single-precision rounding
-        // (about 1e-7 relative); a genuinely non-symmetric cycle is off by order 1.
+        // The coarse levels compute in single precision, so the cycle is symmetric to single-precision
+        // rounding (about 1e-7 relative); a genuinely non-symmetric cycle is off by order 1.
         const double vbu = dot(v, bu), ubv = dot(u, bv);
         EXPECT_NEAR(vbu, ubv, 1e-5 * std::sqrt(dot(u, bu) * dot(v, bv)))
             << "cycle " << int(cycle) << ", block " << block;
@@ -115,6 +115,26 @@ TEST(Multigrid, StiffBlockIsSkippedWhenTooLarge) {
   const ElasticSolution sol = all.solve();
   ASSERT_EQ(sol.status, core::SolveStatus::kConverged);
   EXPECT_LE(sol.iterations, 2);  // an exact fine solve inside the V-cycle
+}
+
+// Stiff blocks held only by tissue 1e8 times softer: the single-precision rounding of the coarse
+// matrices exceeds their soft eigenvalues, so the coarsest factor needs a larger diagonal shift (it
+// failed, and the solve returned infeasible, with the fixed 1e-10 shift).
+TEST(Multigrid, CoarsestFactorSurvivesSinglePrecisionAt1e8Contrast) {
+  ElasticProblem p = testing::box(16, 16, 16, 0.5, 1e-3f, 0.3f);
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 16; ++j)
+      for (int i = 0; i < 16; ++i)
+        if (i % 8 >= 2 && i % 8 < 6 && j % 8 >= 2 && j % 8 < 6 && k % 8 >= 2 && k % 8 < 6)
+          p.youngs_MPa[std::size_t(i) + 16 * (std::size_t(j) + 16 * std::size_t(k))] = 1e5f;
+  testing::fix_face(p, 2, 0, 7);
+  testing::traction_on_max_face(p, 2, 2, -1e-3);
+  SolverOptions o;
+  o.coarse_max_dofs = 200;
+  o.max_iterations = 2000;
+  const ElasticSolution s = solve_elastic(p, o);
+  EXPECT_EQ(s.status, core::SolveStatus::kConverged);
+  EXPECT_LT(s.relative_residual, 1e-6);
 }
 
 TEST(Multigrid, OptionsValidated) {
