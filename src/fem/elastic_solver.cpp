@@ -15,6 +15,7 @@
 
 #include "core/blas_threads.hpp"
 #include "fem/hex8.hpp"
+#include "fem/target_clones.hpp"
 
 namespace fgs::fem {
 namespace {
@@ -228,13 +229,7 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
   }
 }
 
-// Element kernels over a range of elements, compiled for AVX-512, AVX2/FMA and a generic target (runtime
-// dispatch); plain loops so the compiler vectorises the fixed-size products.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define FGS_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define FGS_CLONES
-#endif
+// Element kernels over a range of elements (FGS_CLONES: one build per vector width, fem/target_clones.hpp).
 
 // Local node with bit bd along direction d and bits s1, s2 along the other two directions (increasing).
 constexpr int edge_node(int d, int bd, int s1, int s2) {

@@ -3,6 +3,7 @@
 #include "core/blas_threads.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/hex8.hpp"
+#include "fem/target_clones.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
@@ -45,6 +46,29 @@ UnitHex make_unit_hex() {
 const UnitHex& unit_hex() {
   static const UnitHex u = make_unit_hex();
   return u;
+}
+
+// fe = (cl K_lambda + cm K_mu) ue - gp div, the displacement rows of one element. Column by column (K is
+// symmetric, so a row of the row-major copy is a column) with four partial sums, so the products
+// vectorise instead of forming 48 dependent dot-product chains.
+FGS_CLONES void element_force(const double* ue, double cl, double cm, double gp, double* fe) {
+  const UnitHex& uh = unit_hex();
+  double tl[4][24], tm[4][24];
+  for (int j = 0; j < 4; ++j)
+    for (int r = 0; r < 24; ++r) tl[j][r] = tm[j][r] = 0.0;
+  for (int s = 0; s < 24; s += 4)
+    for (int j = 0; j < 4; ++j) {
+      const double v = ue[s + j];
+      const double* kl = &uh.k_lambda[std::size_t(s + j) * 24];
+      const double* km = &uh.k_mu[std::size_t(s + j) * 24];
+      for (int r = 0; r < 24; ++r) {
+        tl[j][r] += kl[r] * v;
+        tm[j][r] += km[r] * v;
+      }
+    }
+  for (int r = 0; r < 24; ++r)
+    fe[r] = cl * ((tl[0][r] + tl[1][r]) + (tl[2][r] + tl[3][r])) + cm * ((tm[0][r] + tm[1][r]) + (tm[2][r] + tm[3][r])) -
+            gp * uh.div[std::size_t(r)];
 }
 
 constexpr std::size_t kDotBlock = 8192;
@@ -348,7 +372,6 @@ void PoroelasticStepper::Impl::apply_a(const std::vector<double>& pv, std::vecto
 
 /// y = [K u - G p; -G^T u - A p] for x = [u (reduced); p (pressure dofs)].
 void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<double>& y, double dt) const {
-  const auto& uh = unit_hex();
   std::vector<double>& ufull = work_u;
   std::vector<double>& yfull = work_y;
   yfull.assign(3 * nn, 0.0);
@@ -361,18 +384,8 @@ void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<d
       double ue[24], fe[24];
       for (int a = 0; a < 8; ++a)
         for (int c = 0; c < 3; ++c) ue[3 * a + c] = ufull[3 * n[a] + c];
-      const double cl = lam[e] * h, cm = mu[e] * h;
       const double gp = pidx[e] >= 0 ? alpha_h2[e] * x[nu + std::size_t(pidx[e])] : 0.0;
-      for (int r = 0; r < 24; ++r) {
-        double sl = 0.0, sm = 0.0;
-        const double* kl = &uh.k_lambda[std::size_t(r) * 24];
-        const double* km = &uh.k_mu[std::size_t(r) * 24];
-        for (int s = 0; s < 24; ++s) {
-          sl += kl[s] * ue[s];
-          sm += km[s] * ue[s];
-        }
-        fe[r] = cl * sl + cm * sm - gp * uh.div[r];
-      }
+      element_force(ue, lam[e] * h, mu[e] * h, gp, fe);
       for (int a = 0; a < 8; ++a)
         for (int c = 0; c < 3; ++c) yfull[3 * n[a] + c] += fe[3 * a + c];
     }
