@@ -65,52 +65,63 @@ ElementProperties block_average(const core::Grid3& lattice, std::span<const std:
   out.storage_per_MPa.resize(ne);
   out.filled_fraction.resize(ne);
   const double sites = double(factor) * factor * factor;
-  // One layer of elements at a time: sums of 6 properties and the filled count per element.
+  // One layer of elements at a time (layers in parallel, each summed in the same site order whatever
+  // the thread count): sums of 6 properties and the filled count per element.
   const std::size_t layer = std::size_t(eg.nx) * std::size_t(eg.ny);
-  std::vector<double> sum(layer * 6);
-  std::vector<std::uint32_t> filled(layer);
-  for (int ke = 0; ke < eg.nz; ++ke) {
-    std::fill(sum.begin(), sum.end(), 0.0);
-    std::fill(filled.begin(), filled.end(), 0u);
-    for (int k = ke * factor; k < (ke + 1) * factor; ++k)
-      for (int j = 0; j < lattice.ny; ++j) {
-        const std::size_t erow = std::size_t(j / factor) * std::size_t(eg.nx);
-        const std::uint8_t* ids = material_id.data() + lattice.index(0, j, k);
-        for (int i = 0; i < lattice.nx; ++i) {
-          const std::uint8_t id = ids[i];
-          if (id >= derived.size())
-            throw std::invalid_argument("block_average: material id " + std::to_string(id) + " outside the table");
-          const Derived& d = derived[id];
-          if (!d.filled) continue;
-          const std::size_t e = erow + std::size_t(i / factor);
-          double* a = &sum[6 * e];
-          a[0] += d.e;
-          a[1] += d.nu;
-          a[2] += d.k;
-          a[3] += d.n;
-          a[4] += d.alpha;
-          a[5] += d.storage;
-          ++filled[e];
+  int bad_id = -1;
+#pragma omp parallel
+  {
+    std::vector<double> sum(layer * 6);
+    std::vector<std::uint32_t> filled(layer);
+#pragma omp for schedule(static)
+    for (int ke = 0; ke < eg.nz; ++ke) {
+      std::fill(sum.begin(), sum.end(), 0.0);
+      std::fill(filled.begin(), filled.end(), 0u);
+      for (int k = ke * factor; k < (ke + 1) * factor; ++k)
+        for (int j = 0; j < lattice.ny; ++j) {
+          const std::size_t erow = std::size_t(j / factor) * std::size_t(eg.nx);
+          const std::uint8_t* ids = material_id.data() + lattice.index(0, j, k);
+          for (int i = 0; i < lattice.nx; ++i) {
+            const std::uint8_t id = ids[i];
+            if (id >= derived.size()) {
+#pragma omp critical(block_average_bad_id)
+              bad_id = std::max(bad_id, int(id));  // the largest: the same one for any thread count
+              continue;
+            }
+            const Derived& d = derived[id];
+            if (!d.filled) continue;
+            const std::size_t e = erow + std::size_t(i / factor);
+            double* a = &sum[6 * e];
+            a[0] += d.e;
+            a[1] += d.nu;
+            a[2] += d.k;
+            a[3] += d.n;
+            a[4] += d.alpha;
+            a[5] += d.storage;
+            ++filled[e];
+          }
         }
+      for (std::size_t q = 0; q < layer; ++q) {
+        const std::size_t e = std::size_t(ke) * layer + q;
+        const double* a = &sum[6 * q];
+        const double c = filled[q];
+        out.youngs_MPa[e] = float(a[0] / sites);
+        out.filled_fraction[e] = float(c / sites);
+        if (c == 0) {
+          out.poisson[e] = 0.0f;
+          out.permeability_mm4_per_Ns[e] = out.porosity[e] = out.biot_alpha[e] = out.storage_per_MPa[e] = 0.0f;
+          continue;
+        }
+        out.poisson[e] = float(a[1] / c);
+        out.permeability_mm4_per_Ns[e] = float(a[2] / c);
+        out.porosity[e] = float(a[3] / c);
+        out.biot_alpha[e] = float(a[4] / c);
+        out.storage_per_MPa[e] = float(a[5] / c);
       }
-    for (std::size_t q = 0; q < layer; ++q) {
-      const std::size_t e = std::size_t(ke) * layer + q;
-      const double* a = &sum[6 * q];
-      const double c = filled[q];
-      out.youngs_MPa[e] = float(a[0] / sites);
-      out.filled_fraction[e] = float(c / sites);
-      if (c == 0) {
-        out.poisson[e] = 0.0f;
-        out.permeability_mm4_per_Ns[e] = out.porosity[e] = out.biot_alpha[e] = out.storage_per_MPa[e] = 0.0f;
-        continue;
-      }
-      out.poisson[e] = float(a[1] / c);
-      out.permeability_mm4_per_Ns[e] = float(a[2] / c);
-      out.porosity[e] = float(a[3] / c);
-      out.biot_alpha[e] = float(a[4] / c);
-      out.storage_per_MPa[e] = float(a[5] / c);
     }
   }
+  if (bad_id >= 0)
+    throw std::invalid_argument("block_average: material id " + std::to_string(bad_id) + " outside the table");
   return out;
 }
 
