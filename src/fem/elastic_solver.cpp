@@ -37,15 +37,18 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // Deterministic vector kernels: fixed chunks, partial sums added in chunk order.
 constexpr std::size_t kChunk = 8192;
 
-double dot(const Vec& a, const Vec& b, int nt) {
-  nt = threads_for(a.size(), nt);
-  const std::size_t n = a.size(), nchunks = (n + kChunk - 1) / kChunk;
+// sum_i term(i) over [0, n) in fixed chunks, partial sums added in chunk order (term may also update
+// vectors at i: each i is visited once).
+template <class Term>
+double chunked_sum(std::size_t n, int nt, Term&& term) {
+  nt = threads_for(n, nt);
+  const std::size_t nchunks = (n + kChunk - 1) / kChunk;
   std::vector<double> part(nchunks, 0.0);
 #pragma omp parallel for schedule(static) num_threads(nt)
   for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(nchunks); ++c) {
     const std::size_t lo = std::size_t(c) * kChunk, hi = std::min(n, lo + kChunk);
     double s = 0.0;
-    for (std::size_t i = lo; i < hi; ++i) s += a[i] * b[i];
+    for (std::size_t i = lo; i < hi; ++i) s += term(i);
     part[std::size_t(c)] = s;
   }
   double s = 0.0;
@@ -53,25 +56,17 @@ double dot(const Vec& a, const Vec& b, int nt) {
   return s;
 }
 
-// x += alpha p, r -= alpha q, returning |r|^2 (one pass; chunked like dot(), so the same value).
+double dot(const Vec& a, const Vec& b, int nt) {
+  return chunked_sum(a.size(), nt, [&](std::size_t i) { return a[i] * b[i]; });
+}
+
+// x += alpha p, r -= alpha q, returning |r|^2 in one pass (chunked like dot(), so the same value).
 double cg_update(double alpha, const Vec& p, const Vec& q, Vec& x, Vec& r, int nt) {
-  nt = threads_for(r.size(), nt);
-  const std::size_t n = r.size(), nchunks = (n + kChunk - 1) / kChunk;
-  std::vector<double> part(nchunks, 0.0);
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(nchunks); ++c) {
-    const std::size_t lo = std::size_t(c) * kChunk, hi = std::min(n, lo + kChunk);
-    double s = 0.0;
-    for (std::size_t i = lo; i < hi; ++i) {
-      x[i] = alpha * p[i] + x[i];
-      r[i] = -alpha * q[i] + r[i];
-      s += r[i] * r[i];
-    }
-    part[std::size_t(c)] = s;
-  }
-  double s = 0.0;
-  for (double v : part) s += v;
-  return s;
+  return chunked_sum(r.size(), nt, [&](std::size_t i) {
+    x[i] = alpha * p[i] + x[i];
+    r[i] = -alpha * q[i] + r[i];
+    return r[i] * r[i];
+  });
 }
 
 // y = a*x + b*y
@@ -236,6 +231,18 @@ constexpr int edge_node(int d, int bd, int s1, int s2) {
   return (bd << d) | (s1 << (d == 0 ? 1 : 0)) | (s2 << (d == 2 ? 1 : 2));
 }
 
+// out = W applied along one axis of a 2 x 2 (x lanes) array, W = [ga gb; gb ga] the two linear shape
+// functions at the two Gauss points (symmetric, so interpolation and its transpose are the same map).
+template <class T, int B>
+inline __attribute__((always_inline)) void along(int axis, T ga, T gb, const T (&in)[2][2][B], T (&out)[2][2][B]) {
+  #pragma GCC unroll 2
+  for (int a = 0; a < 2; ++a)
+    #pragma GCC unroll 2
+    for (int b = 0; b < 2; ++b)
+      for (int l = 0; l < B; ++l)
+        out[a][b][l] = ga * in[a][b][l] + gb * (axis == 0 ? in[1 - a][b][l] : in[a][1 - b][l]);
+}
+
 // y += sum_e (hl_e K_lambda + hm_e K_mu) x_e for positions [p0, p1) (K_lambda, K_mu of hex8.hpp).
 // Sum-factorised element product for a batch of up to B elements at once, one SIMD lane per element:
 // the exact 2x2x2-Gauss result of (hl K_lambda + hm K_mu) x_e in about 560 operations per element
@@ -270,27 +277,21 @@ inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t
     for (int c = 0; c < 3; ++c)
       #pragma GCC unroll 8
       for (int d = 0; d < 3; ++d) {
-        T e[2][2][B], h1[2][2][B];
+        T e[2][2][B], h1[2][2][B], v[2][2][B];
         #pragma GCC unroll 8
         for (int s1 = 0; s1 < 2; ++s1)
           #pragma GCC unroll 8
           for (int s2 = 0; s2 < 2; ++s2)
             for (int l = 0; l < B; ++l)
               e[s1][s2][l] = u[3 * node(d, 1, s1, s2) + c][l] - u[3 * node(d, 0, s1, s2) + c][l];
-        #pragma GCC unroll 8
-        for (int g1 = 0; g1 < 2; ++g1)
-          #pragma GCC unroll 8
-          for (int s2 = 0; s2 < 2; ++s2)
-            for (int l = 0; l < B; ++l) h1[g1][s2][l] = ga * e[g1][s2][l] + gb * e[1 - g1][s2][l];
+        along(0, ga, gb, e, h1);
+        along(1, ga, gb, h1, v);
         #pragma GCC unroll 8
         for (int g1 = 0; g1 < 2; ++g1)
           #pragma GCC unroll 8
           for (int g2 = 0; g2 < 2; ++g2)
-            for (int l = 0; l < B; ++l) {
-              const T v = ga * h1[g1][g2][l] + gb * h1[g1][1 - g2][l];
-              grad[c][d][node(d, 0, g1, g2)][l] = v;
-              grad[c][d][node(d, 1, g1, g2)][l] = v;
-            }
+            for (int l = 0; l < B; ++l)
+              grad[c][d][node(d, 0, g1, g2)][l] = grad[c][d][node(d, 1, g1, g2)][l] = v[g1][g2][l];
       }
     // Stress sigma = lambda tr(grad) I + mu (grad + grad^T), in place (symmetric: both halves).
     #pragma GCC unroll 8
@@ -314,25 +315,21 @@ inline __attribute__((always_inline)) void fine_body(std::size_t p0, std::size_t
     for (int c = 0; c < 3; ++c)
       #pragma GCC unroll 8
       for (int d = 0; d < 3; ++d) {
-        T sg[2][2][B], h1[2][2][B];
+        T sg[2][2][B], h1[2][2][B], v[2][2][B];
         #pragma GCC unroll 8
         for (int g1 = 0; g1 < 2; ++g1)
           #pragma GCC unroll 8
           for (int g2 = 0; g2 < 2; ++g2)
             for (int l = 0; l < B; ++l) sg[g1][g2][l] = grad[c][d][node(d, 0, g1, g2)][l] + grad[c][d][node(d, 1, g1, g2)][l];
-        #pragma GCC unroll 8
-        for (int g1 = 0; g1 < 2; ++g1)
-          #pragma GCC unroll 8
-          for (int s2 = 0; s2 < 2; ++s2)
-            for (int l = 0; l < B; ++l) h1[g1][s2][l] = ga * sg[g1][s2][l] + gb * sg[g1][1 - s2][l];
+        along(1, ga, gb, sg, h1);
+        along(0, ga, gb, h1, v);
         #pragma GCC unroll 8
         for (int s1 = 0; s1 < 2; ++s1)
           #pragma GCC unroll 8
           for (int s2 = 0; s2 < 2; ++s2)
             for (int l = 0; l < B; ++l) {
-              const T v = ga * h1[s1][s2][l] + gb * h1[1 - s1][s2][l];
-              f[3 * node(d, 1, s1, s2) + c][l] += v;
-              f[3 * node(d, 0, s1, s2) + c][l] -= v;
+              f[3 * node(d, 1, s1, s2) + c][l] += v[s1][s2][l];
+              f[3 * node(d, 0, s1, s2) + c][l] -= v[s1][s2][l];
             }
       }
     for (int l = 0; l < n; ++l) {  // in element order: the same sums for any batch split
