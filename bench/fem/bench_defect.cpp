@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/fem/poro_model_file.hpp"
 #include "core/error.hpp"
 #include "defect/fe_problem.hpp"
 #include "defect/materials.hpp"
@@ -110,44 +111,6 @@ void print(double h, const char* name, const fgs::fem::SolverOptions& o, const R
   std::fflush(stdout);
 }
 
-
-// The stored-model format of tests/fem/test_poro_bench.cpp: grid dims (3 int32), h and origin (4 double),
-// then length-prefixed (uint64) arrays, the ramp (double, int32) and the pore fraction per element.
-template <class T>
-void write_array(std::ofstream& f, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  f.write(reinterpret_cast<const char*>(&n), 8);
-  f.write(reinterpret_cast<const char*>(v.data()), std::streamsize(n * sizeof(T)));
-}
-
-bool write_poro_model(const std::string& path, const fgs::fem::PoroelasticProblem& p,
-                      const std::vector<float>& pore_fraction) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    const auto& g = p.solid.grid;
-    const int dims[3] = {g.nx, g.ny, g.nz};
-    const double hv[4] = {g.h, g.origin[0], g.origin[1], g.origin[2]};
-    f.write(reinterpret_cast<const char*>(dims), sizeof dims);
-    f.write(reinterpret_cast<const char*>(hv), sizeof hv);
-    write_array(f, p.solid.youngs_MPa), write_array(f, p.solid.poisson), write_array(f, p.solid.fixed);
-    write_array(f, p.solid.force_N), write_array(f, p.permeability_mm4_per_Ns), write_array(f, p.biot_alpha);
-    write_array(f, p.storage_per_MPa), write_array(f, p.porosity), write_array(f, p.drained);
-    const int steps = p.time_steps;
-    f.write(reinterpret_cast<const char*>(&p.ramp_time_s), 8);
-    f.write(reinterpret_cast<const char*>(&steps), 4);
-    write_array(f, pore_fraction);
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      return false;
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
-  std::remove(tmp.c_str());
-  return false;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -209,8 +172,10 @@ int main(int argc, char** argv) {
       std::printf("{\"element_mm\":%.4g,\"grid\":[%d,%d,%d],\"nodes\":%zu}\n", h, p.grid.nx, p.grid.ny, p.grid.nz,
                   fem::num_nodes(p.grid));
       if (!poro_path.empty() && h == hs.front()) {
-        const auto pore = defect::label_fraction(c.model.lattice, c.model.labels, k, std::uint8_t(core::Label::kPore));
-        if (!write_poro_model(poro_path, defect::make_poroelastic_problem(c.model, k, props, 1.0, 2), pore)) {
+        const bench::StoredPoroModel m{
+            defect::make_poroelastic_problem(c.model, k, props, 1.0, 2),
+            defect::label_fraction(c.model.lattice, c.model.labels, k, std::uint8_t(core::Label::kPore))};
+        if (!bench::write_poro_model(poro_path, m)) {
           std::fprintf(stderr, "%s: cannot write the poroelastic model\n", poro_path.c_str());
           return 1;
         }

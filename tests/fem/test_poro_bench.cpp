@@ -292,49 +292,15 @@ TEST(PoroBench, DISABLED_LooseToleranceFieldError) {
 }
 }  // namespace
 
-#include <fstream>
 #include <sstream>
 #include <string>
+
+#include "bench/fem/poro_model_file.hpp"
 namespace {
-/// A poroelastic problem of the evaluator, stored to a file: the day-N problem is
-/// defect::make_poroelastic_problem(model, k, moving average of the RegenerationState history saved by a
-/// checkpoint on day N-1, ramp 1 s, 2 steps), with label_fraction(kPore) per element.
-/// `bench_defect --design D --h 1.0 --no-jacobi --write-poro FILE` writes the day-0 problem (the fem
-/// tests cannot link the defect module, so the writer lives in bench/fem); the format is
-/// (binary: nx ny nz (int32), h and origin (double),
-/// then the arrays of PoroelasticProblem in declaration order, each as uint64 count + raw values, ramp
-/// time (double), steps (int32), and per element the fraction of pore sites (float)).
-struct StoredProblem {
-  fem::PoroelasticProblem problem;
-  std::vector<float> pore_fraction;
-};
-
-template <class T>
-bool read_array(std::ifstream& f, std::vector<T>& v) {
-  std::uint64_t n = 0;
-  if (!f.read(reinterpret_cast<char*>(&n), 8)) return false;
-  v.resize(n);
-  return bool(f.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T))));
-}
-
-bool load_problem(const std::string& path, StoredProblem& out) {
-  std::ifstream f(path, std::ios::binary);
-  int dims[3];
-  double hv[4];
-  if (!f.read(reinterpret_cast<char*>(dims), sizeof dims) || !f.read(reinterpret_cast<char*>(hv), sizeof hv))
-    return false;
-  auto& p = out.problem;
-  p.solid.grid = core::Grid3{dims[0], dims[1], dims[2], hv[0], {hv[1], hv[2], hv[3]}};
-  bool ok = read_array(f, p.solid.youngs_MPa) && read_array(f, p.solid.poisson) && read_array(f, p.solid.fixed) &&
-            read_array(f, p.solid.force_N) && read_array(f, p.permeability_mm4_per_Ns) &&
-            read_array(f, p.biot_alpha) && read_array(f, p.storage_per_MPa) && read_array(f, p.porosity) &&
-            read_array(f, p.drained);
-  int steps = 0;
-  ok = ok && f.read(reinterpret_cast<char*>(&p.ramp_time_s), 8) && f.read(reinterpret_cast<char*>(&steps), 4);
-  p.time_steps = steps;
-  return ok && read_array(f, out.pore_fraction);
-}
-
+// The stored model: the day-N problem is defect::make_poroelastic_problem(model, k, moving average of
+// the RegenerationState history, ramp 1 s, 2 steps) with label_fraction(kPore) per element;
+// `bench_defect --design D --h 1.0 --no-jacobi --write-poro FILE` writes the day-0 one (the fem tests
+// cannot link the defect module). Format: bench/fem/poro_model_file.hpp.
 /// Table 3 bands of S = gamma_oct / 0.0375 + v / 0.003 [mm/s] (mechanobiology.md; upper bounds inclusive):
 /// resorption, mature bone, immature bone, cartilage, fibrous.
 int band_of(double s) {
@@ -353,8 +319,8 @@ int band_of(double s) {
 TEST(PoroBench, DISABLED_StoredModelStudy) {
   const char* path = std::getenv("FGS_PORO_PROBLEM");
   if (!path) GTEST_SKIP() << "FGS_PORO_PROBLEM not set";
-  StoredProblem sp;
-  ASSERT_TRUE(load_problem(path, sp));
+  bench::StoredPoroModel sp;
+  ASSERT_TRUE(bench::read_poro_model(path, sp));
   const char* cases_env = std::getenv("FGS_PORO_CASES");
   std::string cases = cases_env ? cases_env : "sparse:1e-10,local:1e-6,sparse:1e-6";
   std::vector<float> s_ref;
