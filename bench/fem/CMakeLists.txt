@@ -5,3 +5,7 @@ add_executable(bench_elastic bench_elastic.cpp)
 target_link_libraries(bench_elastic PRIVATE fgs_fem fgs_options)
 add_executable(bench_defect bench_defect.cpp)
 target_link_libraries(bench_defect PRIVATE fgs_io fgs_evaluate fgs_defect fgs_fem fgs_options)
+#   coarse_space_study: assembled-matrix study of coarse spaces split by stiffness class (diagnostic).
+add_executable(coarse_space_study coarse_space_study.cpp)
+target_include_directories(coarse_space_study PRIVATE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(coarse_space_study PRIVATE fgs_io fgs_evaluate fgs_defect fgs_fem OpenMP::OpenMP_CXX ${CHOLMOD_LIBRARY})

@@ -135,6 +135,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--coarse") && has) opt.coarse_max_dofs = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--block-level") && has) opt.stiff_block_level = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--block") && has) opt.stiff_block_fraction = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--split") && has) opt.coarse_split_fraction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--repeat") && has) repeat = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--write-poro") && has) poro_path = argv[++i];
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;
@@ -185,7 +186,7 @@ int main(int argc, char** argv) {
       double mg_total = 0.0, mg_solve = 0.0, mg_cpu = 0.0;
       if (baseline) {  // the default multigrid (V-cycle, degree 2, no stiff block) beside a variant
         fem::SolverOptions b = opt;
-        b.cycle = fem::Cycle::kV, b.smoother_degree = 2, b.stiff_block_fraction = 0.0;
+        b.cycle = fem::Cycle::kV, b.smoother_degree = 2, b.stiff_block_fraction = 0.0, b.coarse_split_fraction = 0.0;
         print(h, "multigrid", b, run_solver(p, b));
       }
       if (mg) {

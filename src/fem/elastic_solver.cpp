@@ -121,6 +121,8 @@ const ChildTables& child_tables() {
 // glued together by the coarse space. Each coarse element (a coarse cell and one copy per corner) stores
 // its 24x24 Galerkin matrix as a packed single-precision upper triangle (kPacked floats). Vectors have 3
 // entries per node and are 0 on non-free dofs.
+constexpr int kMaxNodes = 16;  // nodes of a coarse element: two stiffness classes per corner at most
+
 struct Level {
   int nx = 0, ny = 0, nz = 0;                  // cells
   std::size_t nx1 = 0, ny1 = 0, nz1 = 0;        // grid nodes per direction
@@ -128,11 +130,14 @@ struct Level {
   std::vector<std::uint32_t> node_pos;          // grid node flat index per node
   std::vector<std::uint32_t> elems;             // cell flat index per element, non-decreasing
   std::vector<std::uint32_t> base;              // level 0: node of local node 0, per element
-  std::vector<std::uint32_t> enodes;            // coarse: 8 nodes per element (hex8 order)
+  std::vector<std::uint32_t> enodes;            // coarse: nodes per element, by corner (hex8 order)
+  std::vector<std::uint32_t> eptr;              // coarse: element p's nodes are enodes[eptr[p], eptr[p+1])
+  std::vector<std::size_t> kptr;                // coarse: element p's packed matrix starts at ke[kptr[p]]
+  std::vector<std::uint8_t> cls;                // per node: stiffness class (1 = stiff)
   std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
   std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
-  std::vector<float> ke;                        // coarse: kPacked per element (packed upper triangle, float)
+  std::vector<float> ke;                        // coarse: packed upper triangle per element (float)
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
@@ -146,7 +151,7 @@ struct Level {
 
   std::size_t bytes() const {
     auto v = [](const auto& c) { return c.capacity() * sizeof(c[0]); };
-    return v(node_pos) + v(elems) + v(base) + v(enodes) + v(slab) + v(hlam) + v(hmu) + v(ke) + v(free) +
+    return v(node_pos) + v(elems) + v(base) + v(enodes) + v(eptr) + v(kptr) + v(cls) + v(slab) + v(hlam) + v(hmu) + v(ke) + v(free) +
            v(inv_diag) + v(p_ptr) + v(p_col) + v(r_ptr) + v(r_col) + v(p_w) + v(r_w) + v(x) + v(b) + v(d) +
            v(t) + v(xs) + v(bs);
   }
@@ -159,15 +164,18 @@ struct Level {
     return {int(e % std::uint32_t(nx)), int((e / std::uint32_t(nx)) % std::uint32_t(ny)),
             int(e / (std::uint32_t(nx) * std::uint32_t(ny)))};
   }
-  void element_nodes(std::size_t p, std::uint32_t* out) const {
+  // Writes element p's nodes to out (room for kMaxNodes) and returns their count.
+  int element_nodes(std::size_t p, std::uint32_t* out) const {
     if (enodes.empty()) {
       for (int a = 0; a < 8; ++a) {
         const auto c = hex8::corner(a);
         out[a] = std::uint32_t(base[p] + std::size_t(c[0]) + nx1 * (std::size_t(c[1]) + ny1 * std::size_t(c[2])));
       }
-    } else {
-      for (int a = 0; a < 8; ++a) out[a] = enodes[8 * p + std::size_t(a)];
+      return 8;
     }
+    const int n = int(eptr[p + 1] - eptr[p]);
+    for (int a = 0; a < n; ++a) out[a] = enodes[eptr[p] + std::size_t(a)];
+    return n;
   }
 };
 
@@ -204,7 +212,7 @@ void build_slabs(Level& L) {
   L.slab[std::size_t(L.nz)] = L.elems.size();
 }
 
-// Runs body(element position, nodes[8]) over the elements in two phases of alternating cell layers:
+// Runs body(element position, nodes, node count) over the elements in two phases of alternating cell layers:
 // elements of layer k only touch nodes of grid layers k and k+1, so concurrently processed layers share
 // no node and every node accumulates its contributions in the same order for any thread count.
 template <class Body>
@@ -215,10 +223,10 @@ void for_elements_colored(const Level& L, int nt, Body&& body) {
 #pragma omp parallel for schedule(static, 1) num_threads(nt)
     for (int q = 0; q < layers; ++q) {
       const int k = phase + 2 * q;
-      std::uint32_t nodes[8];
+      std::uint32_t nodes[kMaxNodes];
       for (std::size_t p = L.slab[std::size_t(k)]; p < L.slab[std::size_t(k) + 1]; ++p) {
-        L.element_nodes(p, nodes);
-        body(p, nodes);
+        const int nn = L.element_nodes(p, nodes);
+        body(p, nodes, nn);
       }
     }
   }
@@ -350,33 +358,46 @@ FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t*
 // Coarse element matrices are symmetric and stored packed: the upper triangle by columns, column j
 // (rows 0..j) at offset j (j + 1) / 2, in single precision (coarse levels only precondition). The
 // kernel streams these bytes, so packing and float together cut its traffic to a quarter.
-constexpr std::size_t kPacked = 300;
 constexpr std::size_t packed_index(int row, int col) { return std::size_t(col) * std::size_t(col + 1) / 2 + std::size_t(row); }
 
-// y += sum_e K_e x_e for positions [p0, p1); ke: kPacked floats per element; en: 8 nodes per element.
-FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* en, const float* ke,
-                              const double* x, double* y) {
-  for (std::size_t p = p0; p < p1; ++p) {
-    float xe[24], t[24];
-    const std::uint32_t* nodes = en + 8 * p;
-    const float* k = ke + kPacked * p;
-    for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) xe[3 * a + c] = float(x[3 * std::size_t(nodes[a]) + c]);
-    for (int r = 0; r < 24; ++r) t[r] = 0.0f;
-    // Column j serves twice: t[0..j) += K(0..j, j) x_j (upper part) and t_j += K(0..j, j) . x[0..j)
-    // (its transpose, the lower part).
+constexpr std::size_t packed_size(int m) { return std::size_t(m) * std::size_t(m + 1) / 2; }
+
+// t = K xe for one packed symmetric m x m matrix k (M = m when known at compile time, else 0).
+template <int M>
+inline __attribute__((always_inline)) void packed_product(const float* k, int m, const float* xe, float* t) {
+  if constexpr (M > 0) m = M;
+  for (int r = 0; r < m; ++r) t[r] = 0.0f;
+  // Column j serves twice: t[0..j) += K(0..j, j) x_j (upper part) and t_j += K(0..j, j) . x[0..j)
+  // (its transpose, the lower part).
 #pragma GCC unroll 24
-    for (int j = 0; j < 24; ++j) {
-      const float* col = k + packed_index(0, j);
-      const float v = xe[j];
-      float s = 0.0f;
-      for (int r = 0; r < j; ++r) {
-        t[r] += col[r] * v;
-        s += col[r] * xe[r];
-      }
-      t[j] += col[j] * v + s;
+  for (int j = 0; j < m; ++j) {
+    const float* col = k + packed_index(0, j);
+    const float v = xe[j];
+    float s = 0.0f;
+    for (int r = 0; r < j; ++r) {
+      t[r] += col[r] * v;
+      s += col[r] * xe[r];
     }
-    for (int a = 0; a < 8; ++a)
+    t[j] += col[j] * v + s;
+  }
+}
+
+// y += sum_e K_e x_e for positions [p0, p1); element p: nodes en[ep[p], ep[p+1]), packed matrix at ke + kp[p].
+// Eight-node elements (almost all) take the fully unrolled 24 x 24 path.
+FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* ep, const std::uint32_t* en,
+                              const std::size_t* kp, const float* ke, const double* x, double* y) {
+  for (std::size_t p = p0; p < p1; ++p) {
+    float xe[3 * kMaxNodes], t[3 * kMaxNodes];
+    const std::uint32_t* nodes = en + ep[p];
+    const int nn = int(ep[p + 1] - ep[p]);
+    const float* k = ke + kp[p];
+    for (int a = 0; a < nn; ++a)
+      for (int c = 0; c < 3; ++c) xe[3 * a + c] = float(x[3 * std::size_t(nodes[a]) + c]);
+    if (nn == 8)
+      packed_product<24>(k, 24, xe, t);
+    else
+      packed_product<0>(k, 3 * nn, xe, t);
+    for (int a = 0; a < nn; ++a)
       for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += double(t[3 * a + c]);
   }
 }
@@ -401,7 +422,8 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true)
           fine_kernel(L.slab[k], L.slab[k + 1], L.base.data(), L.hlam.data(), L.hmu.data(), off.data(), x.data(),
                       y.data());
         else
-          coarse_kernel(L.slab[k], L.slab[k + 1], L.enodes.data(), L.ke.data(), x.data(), y.data());
+          coarse_kernel(L.slab[k], L.slab[k + 1], L.eptr.data(), L.enodes.data(), L.kptr.data(), L.ke.data(), x.data(),
+                        y.data());
       }
     }
     if (mask) {
@@ -426,12 +448,13 @@ Matrix24 fine_element_matrix(const Level& L, std::size_t p) {
   return k;
 }
 
-// Element matrix of element p on any level (coarse ones widened from single precision).
-Matrix24 element_matrix(const Level& L, std::size_t p) {
+// Element matrix of element p on any level (coarse ones widened from single precision), 3 x its nodes square.
+Eigen::MatrixXd element_matrix(const Level& L, std::size_t p) {
   if (L.matrix_free) return fine_element_matrix(L, p);
-  Matrix24 k;
-  const float* e = &L.ke[kPacked * p];
-  for (int c = 0; c < 24; ++c)
+  const int m = 3 * int(L.eptr[p + 1] - L.eptr[p]);
+  Eigen::MatrixXd k(m, m);
+  const float* e = &L.ke[L.kptr[p]];
+  for (int c = 0; c < m; ++c)
     for (int r = 0; r <= c; ++r) k(r, c) = k(c, r) = double(e[packed_index(r, c)]);
   return k;
 }
@@ -441,12 +464,12 @@ void build_diagonal(Level& L, int nt, bool set_free) {
   Vec diag(L.ndof, 0.0);
   const Matrix24& kl = hex8::unit_lambda_stiffness();
   const Matrix24& km = hex8::unit_mu_stiffness();
-  for_elements_colored(L, nt, [&](std::size_t p, const std::uint32_t* nodes) {
-    for (int a = 0; a < 8; ++a)
+  for_elements_colored(L, nt, [&](std::size_t p, const std::uint32_t* nodes, int nn) {
+    for (int a = 0; a < nn; ++a)
       for (int c = 0; c < 3; ++c) {
         const int l = 3 * a + c;
         const double v = L.matrix_free ? L.hlam[p] * kl(l, l) + L.hmu[p] * km(l, l)
-                                       : L.ke[kPacked * p + packed_index(l, l)];
+                                       : L.ke[L.kptr[p] + packed_index(l, l)];
         diag[3 * std::size_t(nodes[a]) + std::size_t(c)] += v;
       }
   });
@@ -496,17 +519,19 @@ Level coarsen(Level& F, int nt) {
   for (std::size_t c = 0; c < ncell_f; ++c) cstart[c + 1] += cstart[c];
   const std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
-  // 1. Node copies: connected pieces of the active fine elements in each coarse hat support.
+  // 1. Node copies: per coarse grid node, the connected pieces of the fine nodes in its hat support,
+  // joined through the active fine elements there; nodes of different stiffness classes are never
+  // joined. A copy per piece that has a node with a nonzero trilinear weight.
   std::vector<std::uint32_t> parent(F.nnodes), stamp(F.nnodes, 0), rstamp(F.nnodes, 0), rcopy(F.nnodes),
       pstamp(F.nnodes, 0);
   auto find = [&](std::uint32_t n) {
     while (parent[n] != n) n = parent[n] = parent[parent[n]];
     return n;
   };
-  std::vector<std::uint32_t> ecopy(8 * F.elems.size(), kNone);  // per fine element, per coarse corner
   std::vector<std::tuple<std::uint32_t, std::uint32_t, float>> ptrip;
   std::vector<std::uint32_t> list;
   std::uint32_t ncopies = 0, s = 0;
+  std::uint32_t nodes[kMaxNodes];
   for (int K = 0; K <= C.nz; ++K)
     for (int J = 0; J <= C.ny; ++J)
       for (int I = 0; I <= C.nx; ++I) {
@@ -519,29 +544,22 @@ Level coarsen(Level& F, int nt) {
               for (std::uint32_t p = cstart[cell]; p < cstart[cell + 1]; ++p) list.push_back(p);
             }
         if (list.empty()) continue;
-        std::uint32_t nodes[8];
         for (std::uint32_t p : list) {
-          F.element_nodes(p, nodes);
-          for (int a = 0; a < 8; ++a)
+          const int nn = F.element_nodes(p, nodes);
+          for (int a = 0; a < nn; ++a)
             if (stamp[nodes[a]] != s) stamp[nodes[a]] = s, parent[nodes[a]] = nodes[a];
-          const std::uint32_t r0 = find(nodes[0]);
-          for (int a = 1; a < 8; ++a) {
+          std::uint32_t root[2] = {kNone, kNone};  // per class, the piece this element joins
+          for (int a = 0; a < nn; ++a) {
+            const int cl = F.cls[nodes[a]];
             const std::uint32_t ra = find(nodes[a]);
-            if (ra != r0) parent[ra] = r0;
+            if (root[cl] == kNone) root[cl] = ra;
+            else if (ra != root[cl]) parent[ra] = root[cl];
           }
         }
         const std::uint32_t grid_node = std::uint32_t(std::size_t(I) + C.nx1 * (std::size_t(J) + C.ny1 * std::size_t(K)));
         for (std::uint32_t p : list) {
-          F.element_nodes(p, nodes);
-          const std::uint32_t r = find(nodes[0]);
-          if (rstamp[r] != s) {
-            rstamp[r] = s, rcopy[r] = ncopies++;
-            C.node_pos.push_back(grid_node);
-          }
-          const auto cc = F.cell_ijk(F.elems[p]);
-          const int A = (I - cc[0] / 2) + 2 * (J - cc[1] / 2) + 4 * (K - cc[2] / 2);
-          ecopy[8 * std::size_t(p) + std::size_t(A)] = rcopy[r];
-          for (int a = 0; a < 8; ++a) {
+          const int nn = F.element_nodes(p, nodes);
+          for (int a = 0; a < nn; ++a) {
             const std::uint32_t n = nodes[a];
             if (pstamp[n] == s) continue;
             pstamp[n] = s;
@@ -549,6 +567,12 @@ Level coarsen(Level& F, int nt) {
             const int di = int(g % F.nx1) - 2 * I, dj = int((g / F.nx1) % F.ny1) - 2 * J,
                       dk = int(g / (F.nx1 * F.ny1)) - 2 * K;
             if (std::abs(di) > 1 || std::abs(dj) > 1 || std::abs(dk) > 1) continue;
+            const std::uint32_t r = find(n);
+            if (rstamp[r] != s) {
+              rstamp[r] = s, rcopy[r] = ncopies++;
+              C.node_pos.push_back(grid_node);
+              C.cls.push_back(F.cls[n]);
+            }
             const float w = (di ? 0.5f : 1.0f) * (dj ? 0.5f : 1.0f) * (dk ? 0.5f : 1.0f);
             ptrip.emplace_back(n, rcopy[r], w);
           }
@@ -562,8 +586,16 @@ Level coarsen(Level& F, int nt) {
   ptrip.clear();
   ptrip.shrink_to_fit();
 
-  // 2. Coarse elements: per coarse cell, one element per distinct tuple of corner copies of its children.
-  std::vector<std::uint32_t> vptr{0}, vchild;
+  // 2. Coarse elements: per coarse cell, one element per distinct set of copies its children interpolate
+  // from (the copies in their nodes' prolongation rows, all at corners of the cell), ordered by corner.
+  // Without a class split, every corner has one copy: eight nodes in hex8 order.
+  auto corner_of = [&](std::uint32_t m, int I, int J, int K) {
+    const std::size_t g = C.node_pos[m];
+    return int(g % C.nx1) - I + 2 * (int((g / C.nx1) % C.ny1) - J) + 4 * (int(g / (C.nx1 * C.ny1)) - K);
+  };
+  std::vector<std::uint32_t> vchild, set;
+  std::vector<std::uint64_t> keys;  // (corner << 32) | copy
+  C.eptr.assign(1, 0);
   for (int K = 0; K < C.nz; ++K)
     for (int J = 0; J < C.ny; ++J)
       for (int I = 0; I < C.nx; ++I) {
@@ -574,12 +606,23 @@ Level coarsen(Level& F, int nt) {
           if (i >= F.nx || j >= F.ny || k >= F.nz) continue;
           const std::size_t cell = std::size_t(i) + std::size_t(F.nx) * (std::size_t(j) + std::size_t(F.ny) * std::size_t(k));
           for (std::uint32_t p = cstart[cell]; p < cstart[cell + 1]; ++p) {
-            const std::uint32_t* tup = &ecopy[8 * std::size_t(p)];
+            const int nn = F.element_nodes(p, nodes);
+            keys.clear();
+            for (int a = 0; a < nn; ++a)
+              for (std::uint32_t q = F.p_ptr[nodes[a]]; q < F.p_ptr[nodes[a] + 1]; ++q)
+                keys.push_back(std::uint64_t(corner_of(F.p_col[q], I, J, K)) << 32 | F.p_col[q]);
+            std::sort(keys.begin(), keys.end());
+            keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+            set.resize(keys.size());
+            for (std::size_t q = 0; q < keys.size(); ++q) set[q] = std::uint32_t(keys[q]);
             std::size_t v = first;
-            while (v < C.elems.size() && !std::equal(tup, tup + 8, &C.enodes[8 * v])) ++v;
+            while (v < C.elems.size() &&
+                   !std::equal(set.begin(), set.end(), C.enodes.begin() + C.eptr[v], C.enodes.begin() + C.eptr[v + 1]))
+              ++v;
             if (v == C.elems.size()) {
               C.elems.push_back(std::uint32_t(I + C.nx * (J + C.ny * K)));
-              C.enodes.insert(C.enodes.end(), tup, tup + 8);
+              C.enodes.insert(C.enodes.end(), set.begin(), set.end());
+              C.eptr.push_back(std::uint32_t(C.enodes.size()));
             }
             vchild.push_back(std::uint32_t(v));  // temporarily: owner of child p
             vchild.push_back(p);
@@ -588,47 +631,66 @@ Level coarsen(Level& F, int nt) {
       }
   // Group children by owner (stable: owners are increasing within a cell and across cells).
   const std::size_t nv = C.elems.size();
-  vptr.assign(nv + 1, 0);
+  std::vector<std::uint32_t> vptr(nv + 1, 0);
   for (std::size_t q = 0; q < vchild.size(); q += 2) ++vptr[vchild[q] + 1];
   for (std::size_t v = 0; v < nv; ++v) vptr[v + 1] += vptr[v];
   std::vector<std::uint32_t> children(vchild.size() / 2), fill(vptr.begin(), vptr.end() - 1);
   for (std::size_t q = 0; q < vchild.size(); q += 2) children[fill[vchild[q]]++] = vchild[q + 1];
   vchild.clear();
   vchild.shrink_to_fit();
-  ecopy.clear();
-  ecopy.shrink_to_fit();
   build_slabs(C);
 
-  C.ke.assign(kPacked * nv, 0.0f);
+  // 3. Galerkin matrices K_v = sum over children G^T K_p G. A child of the standard layout (eight nodes
+  // in hex8 order under an eight-node coarse element) uses the trilinear tables; any other builds G from
+  // its nodes' prolongation rows.
+  C.kptr.assign(nv + 1, 0);
+  for (std::size_t v = 0; v < nv; ++v) C.kptr[v + 1] = C.kptr[v] + packed_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
+  C.ke.assign(C.kptr[nv], 0.0f);
   const auto& tab = child_tables();
 #pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
   for (std::ptrdiff_t v = 0; v < std::ptrdiff_t(nv); ++v) {
-    Matrix24 kc = Matrix24::Zero();
+    const std::uint32_t* vn = &C.enodes[C.eptr[std::size_t(v)]];
+    const int nv_nodes = int(C.eptr[std::size_t(v) + 1] - C.eptr[std::size_t(v)]);
+    const int m = 3 * nv_nodes;
+    Eigen::MatrixXd kc = Eigen::MatrixXd::Zero(m, m);
+    std::uint32_t cn[kMaxNodes];
     for (std::uint32_t q = vptr[std::size_t(v)]; q < vptr[std::size_t(v) + 1]; ++q) {
       const std::uint32_t p = children[q];
+      const int nn = F.element_nodes(p, cn);
       const auto cc = F.cell_ijk(F.elems[p]);
       const int c = (cc[0] & 1) + 2 * (cc[1] & 1) + 4 * (cc[2] & 1);
-      if (F.matrix_free) {
-        std::uint32_t nodes[8];
-        F.element_nodes(p, nodes);
-        bool all_free = true;
-        for (int a = 0; a < 8; ++a)
-          for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * std::size_t(nodes[a]) + std::size_t(d)];
-        if (all_free) {
-          kc.noalias() += F.hlam[p] * tab.lam[c] + F.hmu[p] * tab.mu[c];
-        } else {
-          const Matrix24 kf = fine_element_matrix(F, p);
-          kc.noalias() += tab.g[c].transpose() * kf * tab.g[c];
+      if (nv_nodes == 8 && nn == 8) {  // standard layout
+        if (F.matrix_free) {
+          bool all_free = true;
+          for (int a = 0; a < 8; ++a)
+            for (int d = 0; d < 3; ++d) all_free = all_free && F.free[3 * std::size_t(cn[a]) + std::size_t(d)];
+          if (all_free) {
+            kc.noalias() += F.hlam[p] * tab.lam[c] + F.hmu[p] * tab.mu[c];
+            continue;
+          }
         }
-      } else {
         const Matrix24 kf = element_matrix(F, p);
-        const Matrix24 t = kf * tab.g[c];
-        kc.noalias() += tab.g[c].transpose() * t;
+        kc.noalias() += tab.g[c].transpose() * (kf * tab.g[c]);
+        continue;
       }
+      // G = W (x) I3 with W (nn x nv_nodes) the scalar weights: t = K_p G, then K_v += G^T t, both by
+      // the few nonzero weights (G is too sparse for a dense product).
+      double w[kMaxNodes][kMaxNodes] = {};
+      for (int a = 0; a < nn; ++a)
+        for (std::uint32_t r = F.p_ptr[cn[a]]; r < F.p_ptr[cn[a] + 1]; ++r)
+          w[a][std::find(vn, vn + nv_nodes, F.p_col[r]) - vn] = F.p_w[r];
+      const Eigen::MatrixXd kf = element_matrix(F, p);
+      Eigen::MatrixXd t = Eigen::MatrixXd::Zero(3 * nn, m);
+      for (int A = 0; A < nv_nodes; ++A)
+        for (int a = 0; a < nn; ++a)
+          if (w[a][A] != 0.0) t.middleCols<3>(3 * A) += w[a][A] * kf.middleCols<3>(3 * a);
+      for (int A = 0; A < nv_nodes; ++A)
+        for (int a = 0; a < nn; ++a)
+          if (w[a][A] != 0.0) kc.middleRows<3>(3 * A) += w[a][A] * t.middleRows<3>(3 * a);
     }
-    float* e = &C.ke[kPacked * std::size_t(v)];
-    for (int c = 0; c < 24; ++c)
-      for (int r = 0; r <= c; ++r) e[packed_index(r, c)] = float(0.5 * (kc(r, c) + kc(c, r)));
+    float* e = &C.ke[C.kptr[std::size_t(v)]];
+    for (int j = 0; j < m; ++j)
+      for (int r = 0; r <= j; ++r) e[packed_index(r, j)] = float(0.5 * (kc(r, j) + kc(j, r)));
   }
   build_diagonal(C, nt, true);
   return C;
@@ -733,6 +795,8 @@ void SolverOptions::validate() const {
   if (coarse_max_dofs < 1) fail("coarse_max_dofs", coarse_max_dofs, "must be >= 1");
   if (smoother_degree < 1 || smoother_degree > 8) fail("smoother_degree", smoother_degree, "must be in [1, 8]");
   if (!(smoother_range > 1.0)) fail("smoother_range", smoother_range, "must be > 1");
+  if (!(coarse_split_fraction >= 0.0 && coarse_split_fraction <= 1.0))
+    fail("coarse_split_fraction", coarse_split_fraction, "must be in [0, 1]");
   if (!(stiff_block_fraction >= 0.0 && stiff_block_fraction <= 1.0))
     fail("stiff_block_fraction", stiff_block_fraction, "must be in [0, 1]");
   if (cycle != Cycle::kV && cycle != Cycle::kW) fail("cycle", double(int(cycle)), "must be kV or kW");
@@ -864,14 +928,27 @@ struct ElasticSolver::Impl {
     // Free dofs: not fixed, on a node of an active element.
     std::vector<std::uint8_t> node_active(L.nnodes, 0);
     for (std::size_t p = 0; p < L.elems.size(); ++p) {
-      std::uint32_t nodes[8];
-      L.element_nodes(p, nodes);
-      for (int a = 0; a < 8; ++a) node_active[nodes[a]] = 1;
+      std::uint32_t nodes[kMaxNodes];
+      const int nn = L.element_nodes(p, nodes);
+      for (int a = 0; a < nn; ++a) node_active[nodes[a]] = 1;
     }
     L.free.assign(L.ndof, 0);
     for (std::size_t n = 0; n < node_active.size(); ++n)
       for (int c = 0; c < 3; ++c) L.free[3 * n + c] = node_active[n] && !((pb.fixed[n] >> c) & 1);
     build_diagonal(L, nt, false);
+    // Stiffness classes for the coarse spaces (SolverOptions::coarse_split_fraction).
+    L.cls.assign(L.nnodes, 0);
+    if (opt.coarse_split_fraction > 0.0) {
+      float emax = 0.0f;
+      for (std::uint32_t e : L.elems) emax = std::max(emax, pb.youngs_MPa[e]);
+      const float threshold = float(opt.coarse_split_fraction) * emax;
+      for (std::size_t p = 0; p < L.elems.size(); ++p)
+        if (pb.youngs_MPa[L.elems[p]] >= threshold) {
+          std::uint32_t nodes[kMaxNodes];
+          const int nn = L.element_nodes(p, nodes);
+          for (int a = 0; a < nn; ++a) L.cls[nodes[a]] = 1;
+        }
+    }
     force.assign(L.ndof, 0.0);
     for (std::size_t i = 0; i < L.ndof; ++i) force[i] = L.free[i] ? pb.force_N[i] : 0.0;
     levels.push_back(std::move(L));
@@ -908,15 +985,15 @@ struct ElasticSolver::Impl {
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(L.elems.size() * 300 + std::size_t(m));
     for (std::size_t p = 0; p < L.elems.size(); ++p) {
-      std::uint32_t nodes[8];
-      L.element_nodes(p, nodes);
+      std::uint32_t nodes[kMaxNodes];
+      const int nn = L.element_nodes(p, nodes), m = 3 * nn;
       // On a one-level hierarchy this is the fine grid itself, in double precision (an exact solve).
-      const Matrix24 ke = element_matrix(L, p);
-      std::array<std::int64_t, 24> id;
-      for (int a = 0; a < 8; ++a)
+      const Eigen::MatrixXd ke = element_matrix(L, p);
+      std::array<std::int64_t, 3 * kMaxNodes> id;
+      for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
-      for (int bcol = 0; bcol < 24; ++bcol)
-        for (int arow = 0; arow < 24; ++arow)
+      for (int bcol = 0; bcol < m; ++bcol)
+        for (int arow = 0; arow < m; ++arow)
           if (id[arow] >= 0 && id[bcol] >= 0 && id[arow] >= id[bcol] && ke(arow, bcol) != 0.0)
             trip.emplace_back(int(id[arow]), int(id[bcol]), ke(arow, bcol));
     }
@@ -952,11 +1029,11 @@ struct ElasticSolver::Impl {
     for (std::uint32_t e : F.elems) emax = std::max(emax, pb.youngs_MPa[e]);
     const float threshold = float(opt.stiff_block_fraction) * emax;
     std::vector<std::uint8_t> stiff_node(F.nnodes, 0);
-    std::uint32_t nodes[8];
+    std::uint32_t nodes[kMaxNodes];
     for (std::size_t p = 0; p < F.elems.size(); ++p)
       if (pb.youngs_MPa[F.elems[p]] >= threshold) {
-        F.element_nodes(p, nodes);
-        for (int a = 0; a < 8; ++a) stiff_node[nodes[a]] = 1;
+        const int nn = F.element_nodes(p, nodes);
+        for (int a = 0; a < nn; ++a) stiff_node[nodes[a]] = 1;
       }
     for (std::size_t l = 0; l < blk_level; ++l) {
       const Level& A = levels[l];
@@ -982,22 +1059,22 @@ struct ElasticSolver::Impl {
       return;
     }
     for (std::size_t p = 0; p < L.elems.size(); ++p) {
-      L.element_nodes(p, nodes);
+      const int nn = L.element_nodes(p, nodes);
       bool touches = false;
-      for (int a = 0; a < 8 && !touches; ++a) touches = stiff_node[nodes[a]] != 0;
+      for (int a = 0; a < nn && !touches; ++a) touches = stiff_node[nodes[a]] != 0;
       if (touches) blk_elems.push_back(std::uint32_t(p));
     }
     // Lower triangle of A_BB from the element matrices (duplicates are summed by setFromTriplets).
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(blk_elems.size() * 300);
     for (std::uint32_t p : blk_elems) {
-      const Matrix24 ke = element_matrix(L, p);
-      L.element_nodes(p, nodes);
-      std::array<std::int32_t, 24> id;
-      for (int a = 0; a < 8; ++a)
+      const Eigen::MatrixXd ke = element_matrix(L, p);
+      const int nn = L.element_nodes(p, nodes), m = 3 * nn;
+      std::array<std::int32_t, 3 * kMaxNodes> id;
+      for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) id[3 * a + c] = blk_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
-      for (int bcol = 0; bcol < 24; ++bcol)
-        for (int arow = 0; arow < 24; ++arow)
+      for (int bcol = 0; bcol < m; ++bcol)
+        for (int arow = 0; arow < m; ++arow)
           if (id[arow] >= 0 && id[bcol] >= 0 && id[arow] >= id[bcol] && ke(arow, bcol) != 0.0)
             trip.emplace_back(id[arow], id[bcol], ke(arow, bcol));
     }
@@ -1024,14 +1101,14 @@ struct ElasticSolver::Impl {
     if (!blk) return;
     const Level& L = levels[blk_level];
     for (std::size_t i = 0; i < blk_dofs.size(); ++i) blk_r[std::int64_t(i)] = L.b[blk_dofs[i]];
-    std::uint32_t nodes[8];
+    std::uint32_t nodes[kMaxNodes];
     for (std::uint32_t p : blk_elems) {  // blk_r -= (A x) on the block rows
-      Vector24 xe;
-      L.element_nodes(p, nodes);
-      for (int a = 0; a < 8; ++a)
+      const int nn = L.element_nodes(p, nodes);
+      Eigen::VectorXd xe(3 * nn);
+      for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) xe(3 * a + c) = L.x[3 * std::size_t(nodes[a]) + std::size_t(c)];
-      const Vector24 t = element_matrix(L, p) * xe;
-      for (int a = 0; a < 8; ++a)
+      const Eigen::VectorXd t = element_matrix(L, p) * xe;
+      for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) {
           const std::int32_t q = blk_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
           if (q >= 0) blk_r[q] -= t(3 * a + c);

@@ -53,6 +53,12 @@ struct SolverOptions {
   Cycle cycle = Cycle::kV;           ///< multigrid cycle
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
+  /// Coarse spaces split by stiffness class: a fine node is stiff if it touches an element with
+  /// E >= coarse_split_fraction * max E (a steel plate and its screws), and a coarse node gets separate
+  /// copies for the stiff and the other fine nodes of its hat support, so the coarse spaces can bend the
+  /// plate without dragging the soft tissue on it (and move the tissue without bending the plate). Coarse
+  /// elements touching both classes have up to 16 nodes. 0 disables the split (one class); in [0, 1].
+  double coarse_split_fraction = 0.6;
   /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate

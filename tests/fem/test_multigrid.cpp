@@ -1,4 +1,5 @@
-// Multigrid variants: V and W cycles, the fine-level stiff-body block smoother. Each must give a
+// Multigrid variants: V and W cycles, the fine-level stiff-body block smoother, coarse spaces split by
+// stiffness class or not. Each must give a
 // symmetric positive definite preconditioner (it runs inside PCG and MINRES) and the same solution.
 #include <gtest/gtest.h>
 
@@ -38,11 +39,12 @@ ElasticProblem plated(double h) {
   return synthetic::make_plated_bone(mo);
 }
 
-SolverOptions variant(Cycle cycle, double block, int block_level = 0) {
+SolverOptions variant(Cycle cycle, double block, int block_level = 0, double split = 0.6) {
   SolverOptions o;
   o.relative_tolerance = 1e-10;
   o.coarse_max_dofs = 500;
   o.cycle = cycle;
+  o.coarse_split_fraction = split;
   o.stiff_block_fraction = block;
   o.stiff_block_level = block_level;
   if (block_level > 0) o.stiff_block_max_share = 1.0;  // at 2 mm the plate is a large share of level 1
@@ -52,9 +54,9 @@ SolverOptions variant(Cycle cycle, double block, int block_level = 0) {
 TEST(Multigrid, EveryVariantIsSymmetricPositiveDefinite) {
   const ElasticProblem p = plated(2.0);
   for (Cycle cycle : {Cycle::kV, Cycle::kW})
-    for (double block : {0.0, 0.9, 1.9}) {  // 1.9: the block on the first coarse level
+    for (double block : {0.0, 0.9, 1.9, -1.0}) {  // 1.9: the block on the first coarse level; -1: no split
       const int level = block > 1.0 ? 1 : 0;
-      const ElasticSolver s(p, variant(cycle, level ? block - 1.0 : block, level));
+      const ElasticSolver s(p, block < 0.0 ? variant(cycle, 0.0, 0, 0.0) : variant(cycle, level ? block - 1.0 : block, level));
       ASSERT_GE(s.levels(), 3);
       EXPECT_EQ(s.stiff_block_dofs() > 0, block > 0.0);
       std::vector<double> bu, bv;
@@ -84,7 +86,8 @@ TEST(Multigrid, VariantsAgreeAndStrongerOnesNeedFewerIterations) {
   const ElasticSolution w = solve_elastic(p, variant(Cycle::kW, 0.0));
   const ElasticSolution vb = solve_elastic(p, variant(Cycle::kV, 0.9));
   const ElasticSolution vb1 = solve_elastic(p, variant(Cycle::kV, 0.9, 1));
-  for (const auto* s : {&v, &w, &vb, &vb1}) {
+  const ElasticSolution unsplit = solve_elastic(p, variant(Cycle::kV, 0.0, 0, 0.0));
+  for (const auto* s : {&v, &w, &vb, &vb1, &unsplit}) {
     ASSERT_EQ(s->status, core::SolveStatus::kConverged);
     EXPECT_LT(s->relative_residual, 1e-9);
     std::vector<double> d = s->displacement_mm;
@@ -99,6 +102,35 @@ TEST(Multigrid, VariantsAgreeAndStrongerOnesNeedFewerIterations) {
   EXPECT_GT(vb1.stiff_block_dofs, 0u);
   EXPECT_LT(vb1.stiff_block_dofs, vb.stiff_block_dofs);
   EXPECT_LE(vb1.iterations, v.iterations);
+}
+
+// The synthetic plated bone, two levels with an exact coarse solve: the coarse space split by stiffness
+// class contains the unsplit one (each unsplit coarse function is the sum of its class pieces), so the
+// two-grid method cannot get worse; here it gets markedly better (21 -> 15 iterations; at 1 mm 69 -> 18,
+// and the V-cycle 84 -> 34), because the unsplit coarse functions of the plate's nodes drag the tissue on
+// it. With deeper hierarchies the gain depends on the model (bench/fem/README.md).
+TEST(Multigrid, ClassSplitCoarseSpaceHelpsTheTwoGridMethod) {
+  const ElasticProblem p = plated(2.0);
+  SolverOptions o;
+  o.relative_tolerance = 1e-10;
+  o.coarse_split_fraction = 0.0;
+  o.preconditioner = Preconditioner::kJacobi;
+  o.max_iterations = 1;
+  const std::size_t fine_dofs = solve_elastic(p, o).free_dofs;
+  o.preconditioner = Preconditioner::kMultigrid;
+  o.max_iterations = 5000;
+  o.coarse_max_dofs = int(fine_dofs) - 1;  // coarsen once
+  const ElasticSolution unsplit = solve_elastic(p, o);
+  o.coarse_split_fraction = 0.6;
+  const ElasticSolution split = solve_elastic(p, o);
+  ASSERT_EQ(unsplit.status, core::SolveStatus::kConverged);
+  ASSERT_EQ(split.status, core::SolveStatus::kConverged);
+  EXPECT_EQ(unsplit.levels, 2);
+  EXPECT_EQ(split.levels, 2);
+  EXPECT_LT(5 * split.iterations, 4 * unsplit.iterations) << split.iterations << " vs " << unsplit.iterations;
+  std::vector<double> d = split.displacement_mm;
+  for (std::size_t i = 0; i < d.size(); ++i) d[i] -= unsplit.displacement_mm[i];
+  EXPECT_LT(norm(d), 1e-7 * norm(unsplit.displacement_mm));
 }
 
 TEST(Multigrid, StiffBlockIsSkippedWhenTooLarge) {
@@ -149,6 +181,11 @@ TEST(Multigrid, OptionsValidated) {
   EXPECT_THROW(ElasticSolver(p, o), core::InputError);
   o = SolverOptions{};
   o.stiff_block_level = -1;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+  o = SolverOptions{};
+  o.coarse_split_fraction = 1.5;
+  EXPECT_THROW(ElasticSolver(p, o), core::InputError);
+  o.coarse_split_fraction = -0.5;
   EXPECT_THROW(ElasticSolver(p, o), core::InputError);
 }
 

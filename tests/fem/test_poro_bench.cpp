@@ -340,6 +340,7 @@ TEST(PoroBench, DISABLED_StoredModelStudy) {
     if (const char* w = std::getenv("FGS_PORO_SCHUR_SCALE")) opt.schur_scale = std::atof(w);
     if (const char* c = std::getenv("FGS_PORO_NUCAP")) opt.preconditioner_max_poisson = std::atof(c);
     if (std::getenv("FGS_PORO_VCYCLE")) opt.multigrid.cycle = fem::Cycle::kV;
+    if (const char* f = std::getenv("FGS_PORO_SPLIT")) opt.multigrid.coarse_split_fraction = std::atof(f);
     auto prob = sp.problem;
     if (name == "uncoupled") std::fill(prob.biot_alpha.begin(), prob.biot_alpha.end(), 0.0f);
     // The ramp of solve_poroelastic (cold start, load-extrapolated guesses), step by step for timings.
