@@ -15,7 +15,7 @@
 //
 // Usage: bench_defect [--design designs/radial_type1.toml] [--defect designs/defects/ovine_femur_30mm.toml]
 //        [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 20000] [--no-jacobi] [--no-mg]
-//        [--degree D] [--range R] [--coarse N] [--block F] [--block-level L] [--wcycle] [--baseline] [--repeat N]
+//        [--degree D] [--range R] [--coarse N] [--block F] [--block-level L] [--split F] [--wcycle | --vcycle] [--baseline] [--repeat N]
 //        [--write-poro FILE]
 //   --write-poro FILE: also write the day-0 poroelastic problem of the first element size (1 s ramp in two
 //   steps, as the regeneration loop) and its per-element pore fraction, in the stored-model format that
@@ -142,6 +142,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-mg")) mg = false;
     else if (!std::strcmp(argv[i], "--baseline")) baseline = true;
     else if (!std::strcmp(argv[i], "--wcycle")) opt.cycle = fem::Cycle::kW;
+    else if (!std::strcmp(argv[i], "--vcycle")) opt.cycle = fem::Cycle::kV;
     else {
       std::fprintf(stderr, "unknown or incomplete option %s\n", argv[i]);
       return 2;
@@ -184,7 +185,7 @@ int main(int argc, char** argv) {
       }
       // 3. Multigrid-PCG and Jacobi-PCG at the same tolerance.
       double mg_total = 0.0, mg_solve = 0.0, mg_cpu = 0.0;
-      if (baseline) {  // the default multigrid (V-cycle, degree 2, no stiff block) beside a variant
+      if (baseline) {  // the former default (V-cycle, degree 2, no stiff block, no class split) beside a variant
         fem::SolverOptions b = opt;
         b.cycle = fem::Cycle::kV, b.smoother_degree = 2, b.stiff_block_fraction = 0.0, b.coarse_split_fraction = 0.0;
         print(h, "multigrid", b, run_solver(p, b));

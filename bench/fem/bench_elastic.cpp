@@ -7,7 +7,7 @@
 // and, per size, {"h_mm":..,"speedup_total":..,"speedup_solve":..} (Jacobi time / multigrid time).
 //
 // Usage: bench_elastic [--h 1.0,0.5] [--threads 2] [--tol 1e-8] [--jacobi-max 30000] [--no-jacobi]
-//        [--degree 2] [--coarse 3000] [--block F] [--block-level L] [--wcycle] [--no-plate]
+//        [--degree 2] [--coarse 3000] [--block F] [--block-level L] [--wcycle | --vcycle] [--no-plate]
 // Sample: bench_elastic --h 0.8,0.4 --threads 2
 #include <sys/resource.h>
 
@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--block-level") && has) opt.stiff_block_level = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--block") && has) opt.stiff_block_fraction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--wcycle")) opt.cycle = fgs::fem::Cycle::kW;
+    else if (!std::strcmp(argv[i], "--vcycle")) opt.cycle = fgs::fem::Cycle::kV;
     else if (!std::strcmp(argv[i], "--no-jacobi")) jacobi = false;
     else if (!std::strcmp(argv[i], "--no-plate")) plate = false;
     else {

@@ -116,11 +116,13 @@ const ChildTables& child_tables() {
 // ---------------------------------------------------------------------------------------------------
 // One level of the hierarchy. Level 0 is the fine grid, matrix-free (h*lambda, h*mu per active element,
 // nodes = grid nodes). A coarse level lives on the grid coarsened by 2 (rounded up), but its nodes are
-// copies of grid nodes: a coarse grid node gets one copy per connected piece of active fine elements in
-// the support of its hat function, so parts separated by a thin void (a plate beside a bone) are not
-// glued together by the coarse space. Each coarse element (a coarse cell and one copy per corner) stores
-// its 24x24 Galerkin matrix as a packed single-precision upper triangle (kPacked floats). Vectors have 3
-// entries per node and are 0 on non-free dofs.
+// copies of grid nodes: a coarse grid node gets one copy per connected piece of the fine nodes in the
+// support of its hat function, joined through the active fine elements there and only within one
+// stiffness class (cls), so parts separated by a thin void (a plate beside a bone) are not glued
+// together by the coarse space, and neither are the stiffest bodies and the tissue on them. Each coarse
+// element (a coarse cell and the copies its children interpolate from, 8 or up to kMaxNodes, by corner)
+// stores its Galerkin matrix as a packed single-precision upper triangle. Vectors have 3 entries per
+// node and are 0 on non-free dofs.
 constexpr int kMaxNodes = 16;  // nodes of a coarse element: two stiffness classes per corner at most
 
 struct Level {
@@ -1010,6 +1012,7 @@ struct ElasticSolver::Impl {
         if (coarse_index[i] >= 0) a.coeffRef(coarse_index[i], coarse_index[i]) += shift / L.inv_diag[i];
       coarse = std::make_unique<Cholmod>();
       coarse->setMode(Eigen::CholmodSimplicialLLt);
+      coarse->cholmod().print = 0;  // a failed try is expected and retried: no warning on stderr
       coarse->compute(a);
       coarse_ok = coarse->info() == Eigen::Success;
       if (coarse_ok) break;

@@ -6,11 +6,14 @@
 /// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp), by sum factorisation
 /// at the Gauss points, eight elements per SIMD vector. Each coarser level halves
 /// the cell counts (rounded up: an odd grid is padded with a virtual void layer). Its nodes are copies of
-/// the coarse grid nodes, one per connected piece of active fine elements inside the node's trilinear hat
-/// support, so bodies separated by a thin void (a plate beside a bone) are not glued together by the
-/// coarse space. Prolongation is trilinear interpolation onto those copies; the coarse operator is the
-/// Galerkin product P^T A P, stored as one 24 x 24 matrix per coarse element (a coarse cell with one
-/// copy per corner; a fine element always lies inside one coarse cell, so the hex8 stencil is kept).
+/// the coarse grid nodes, one per connected piece of the fine nodes inside the node's trilinear hat
+/// support (joined through the active fine elements there), so bodies separated by a thin void (a plate
+/// beside a bone) are not glued together by the coarse space. Nodes of different stiffness classes are
+/// never joined (SolverOptions::coarse_split_fraction), so the stiffest bodies (a steel plate and its
+/// screws) get coarse copies of their own, apart from the tissue on them. Prolongation is trilinear
+/// interpolation onto those copies; the coarse operator is the Galerkin product P^T A P, stored per
+/// coarse element (a coarse cell and the copies its fine elements interpolate from: eight in hex8 order,
+/// up to sixteen where both classes meet; a fine element always lies inside one coarse cell).
 /// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
 /// The coarse matrices are stored as packed single-precision upper triangles and applied in single
 /// precision (they only precondition; a quarter of the bytes streamed); the fine level and PCG stay
@@ -38,9 +41,11 @@ namespace fgs::fem {
 enum class Preconditioner { kMultigrid, kJacobi };
 
 /// Multigrid cycle: V (one coarse correction per level) or W (two, the second on the remaining
-/// coarse residual; symmetric as well, costlier on the coarse levels). On the defect model W cuts the
-/// PCG iterations by 26-34 % (1.0 / 0.5 / 0.4 mm: 38 / 78 / 77 -> 28 / 56 / 51) for 7 / 5 / 20 % less
-/// CPU time (bench/fem/README.md); V stays the default, which the poroelastic solver is tuned with.
+/// coarse residual; symmetric as well, costlier on the coarse levels). W is the default: with the class
+/// split coarse spaces (SolverOptions::coarse_split_fraction) the deeper levels solve the first coarse
+/// level's problem poorly in a V-cycle, and W recovers most of the two-grid rate. On the defect model
+/// at 1.0 / 0.5 / 0.4 mm: V 33 / 53 / 82 iterations, W 20 / 25 / 45; at the default 0.5 mm, W takes
+/// 4.5-4.7 s against 5.2-5.3 s for V (bench/fem/README.md).
 enum class Cycle { kV, kW };
 
 /// Options of the elastic solver; validate() throws core::InputError naming the offending field.
@@ -50,14 +55,18 @@ struct SolverOptions {
   int max_iterations = 5000;         ///< >= 1
   int threads = 0;                   ///< OpenMP threads, 0 = the OpenMP default
   int coarse_max_dofs = 3000;        ///< coarsen until a level has at most this many free dofs, >= 1
-  Cycle cycle = Cycle::kV;           ///< multigrid cycle
+  Cycle cycle = Cycle::kW;           ///< multigrid cycle
   int smoother_degree = 2;           ///< Chebyshev polynomial degree per smoothing step, in [1, 8]
   double smoother_range = 20.0;      ///< Chebyshev interval [lmax/range, 1.1 lmax] of D^-1 A, > 1
   /// Coarse spaces split by stiffness class: a fine node is stiff if it touches an element with
-  /// E >= coarse_split_fraction * max E (a steel plate and its screws), and a coarse node gets separate
-  /// copies for the stiff and the other fine nodes of its hat support, so the coarse spaces can bend the
-  /// plate without dragging the soft tissue on it (and move the tissue without bending the plate). Coarse
-  /// elements touching both classes have up to 16 nodes. 0 disables the split (one class); in [0, 1].
+  /// E >= coarse_split_fraction * max E (the steel plate and its screws, including elements at least
+  /// 60 % steel; titanium, at 0.58 of 316L, is not), and a coarse node gets separate copies for the stiff
+  /// and the other fine nodes of its hat support, so the coarse spaces can bend the plate without dragging
+  /// the soft tissue on it (and move the tissue without bending the plate). Coarse elements touching both
+  /// classes have up to 16 nodes. On the defect model at 0.5 mm (W-cycle) 56 -> 25 iterations, 7.1-7.4 s
+  /// -> 4.5-4.7 s against the unsplit V-cycle's 6.5-6.8 s; at 0.4 mm about equal, at 1.0 mm 0.15 s
+  /// slower; poroelastic updates need about a quarter fewer MINRES iterations (bench/fem/README.md).
+  /// 0 disables the split (one class); in [0, 1].
   double coarse_split_fraction = 0.6;
   /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
