@@ -1,6 +1,6 @@
 #pragma once
 /// Linear elastic solve K u = f on the voxel problem of problem.hpp: preconditioned conjugate gradients
-/// with either a geometric multigrid V-cycle or Jacobi as the preconditioner.
+/// with either a geometric multigrid cycle (W by default) or Jacobi as the preconditioner.
 ///
 /// Multigrid: level 0 is the fine grid, applied matrix-free element by element (per element only
 /// h*lambda and h*mu are stored; Ke = h (lambda K_lambda + mu K_mu), hex8.hpp), by sum factorisation
@@ -14,7 +14,7 @@
 /// interpolation onto those copies; the coarse operator is the Galerkin product P^T A P, stored per
 /// coarse element (a coarse cell and the copies its fine elements interpolate from: eight in hex8 order,
 /// up to sixteen where both classes meet; a fine element always lies inside one coarse cell).
-/// Chebyshev(Jacobi) smoothing, symmetric V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
+/// Chebyshev(Jacobi) smoothing, symmetric W- or V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
 /// The coarse matrices are stored as packed single-precision upper triangles and applied in single
 /// precision (they only precondition; a quarter of the bytes streamed); the fine level and PCG stay
 /// double.
@@ -44,8 +44,8 @@ enum class Preconditioner { kMultigrid, kJacobi };
 /// coarse residual; symmetric as well, costlier on the coarse levels). W is the default: with the class
 /// split coarse spaces (SolverOptions::coarse_split_fraction) the deeper levels solve the first coarse
 /// level's problem poorly in a V-cycle, and W recovers most of the two-grid rate. On the defect model
-/// at 1.0 / 0.5 / 0.4 mm: V 33 / 53 / 82 iterations, W 20 / 25 / 45; at the default 0.5 mm, W takes
-/// 4.5-4.7 s against 5.2-5.3 s for V (bench/fem/README.md).
+/// at 1.0 / 0.5 / 0.4 mm: V 33 / 53 / 82 iterations, W 20 / 25 / 45; at 0.5 mm W took 4.5-4.7 s
+/// against 5.2-5.3 s for V in one comparison (bench/fem/README.md).
 enum class Cycle { kV, kW };
 
 /// Options of the elastic solver; validate() throws core::InputError naming the offending field.
@@ -63,17 +63,19 @@ struct SolverOptions {
   /// 60 % steel; titanium, at 0.58 of 316L, is not), and a coarse node gets separate copies for the stiff
   /// and the other fine nodes of its hat support, so the coarse spaces can bend the plate without dragging
   /// the soft tissue on it (and move the tissue without bending the plate). Coarse elements touching both
-  /// classes have up to 16 nodes. On the defect model at 0.5 mm (W-cycle) 56 -> 25 iterations, 7.1-7.4 s
-  /// -> 4.5-4.7 s against the unsplit V-cycle's 6.5-6.8 s; at 0.4 mm about equal, at 1.0 mm 0.15 s
-  /// slower; poroelastic updates need about a quarter fewer MINRES iterations (bench/fem/README.md).
+  /// classes have up to 16 nodes. On the defect model at 0.5 mm, with the W-cycle: 25 iterations and
+  /// 3.9-4.0 s against 78 and 5.6-5.8 s for the unsplit V-cycle; at 0.4 mm about equal time, at 1.0 mm
+  /// 0.1 s slower; poroelastic updates at 1.0 mm need about a quarter fewer MINRES iterations, for about
+  /// the same time (bench/fem/README.md).
   /// 0 disables the split (one class); in [0, 1].
   double coarse_split_fraction = 0.6;
   /// Stiff-body block smoother on the fine level (multigrid only): the free dofs of every node that
   /// touches an element with E >= stiff_block_fraction * max E form one block, solved exactly (CHOLMOD)
   /// after the pre-smoother and before the post-smoother. It targets thin stiff bodies (a steel plate
   /// and its screws) whose bending the coarse trilinear spaces represent poorly. 0 disables it (the
-  /// default: on the defect model at 0.5 mm it cuts the iterations 78 -> 38 on the fine level, but the
-  /// solve takes 15.4 s instead of 5.2 s; on coarse level 2, 78 -> 63 for 5.7 s; bench/fem/README.md);
+  /// default: on the defect model at 0.5 mm, with the unsplit V-cycle, it cut the iterations 78 -> 38,
+  /// but the solve took 15.4 s instead of 5.2 s; on coarse level 2, 78 -> 63 for 5.7 s;
+  /// bench/fem/README.md);
   /// in [0, 1]. The block is factored supernodally.
   double stiff_block_fraction = 0.0;
   /// The block is skipped when it would hold more than this fraction of its level's free dofs, in (0, 1].
@@ -143,7 +145,7 @@ class ElasticSolver {
   /// The constrained operator: out = K in on free dofs, 0 on eliminated dofs (in's eliminated entries
   /// are treated as 0). Vectors 3 * num_nodes.
   void apply_operator(const std::vector<double>& in, std::vector<double>& out) const;
-  /// One application of the preconditioner (a V-cycle, or Jacobi): out ~ K^-1 in on free dofs, 0 on
+  /// One application of the preconditioner (a multigrid cycle, or Jacobi): out ~ K^-1 in on free dofs, 0 on
   /// eliminated dofs. Symmetric positive definite on the free dofs, so it also preconditions nearby
   /// SPD operators (e.g. K plus a positive coupling term) in pcg().
   void apply_preconditioner(const std::vector<double>& in, std::vector<double>& out) const;

@@ -75,7 +75,7 @@ enum class PoroLinearSolver {
 
 /// Approximate inverse of the displacement block inside the MINRES preconditioner.
 enum class PoroMechanicsPreconditioner {
-  kMultigrid,  ///< one V-cycle of the elastic solver's geometric multigrid (elastic_solver.hpp)
+  kMultigrid,  ///< one cycle of the elastic solver's geometric multigrid (elastic_solver.hpp; W by default)
   kJacobi,     ///< diagonal scaling (for comparison; poor at high stiffness contrast)
 };
 
