@@ -124,6 +124,9 @@ const ChildTables& child_tables() {
 // stores its Galerkin matrix as a packed single-precision upper triangle. Vectors have 3 entries per
 // node and are 0 on non-free dofs.
 constexpr int kMaxNodes = 16;  // nodes of a coarse element: two stiffness classes per corner at most
+// An element matrix of any level, on the stack (3 x up to kMaxNodes square).
+using ElementMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxNodes, 3 * kMaxNodes>;
+using ElementVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxNodes, 1>;
 
 struct Level {
   int nx = 0, ny = 0, nz = 0;                  // cells
@@ -451,10 +454,10 @@ Matrix24 fine_element_matrix(const Level& L, std::size_t p) {
 }
 
 // Element matrix of element p on any level (coarse ones widened from single precision), 3 x its nodes square.
-Eigen::MatrixXd element_matrix(const Level& L, std::size_t p) {
+ElementMatrix element_matrix(const Level& L, std::size_t p) {
   if (L.matrix_free) return fine_element_matrix(L, p);
   const int m = 3 * int(L.eptr[p + 1] - L.eptr[p]);
-  Eigen::MatrixXd k(m, m);
+  ElementMatrix k(m, m);
   const float* e = &L.ke[L.kptr[p]];
   for (int c = 0; c < m; ++c)
     for (int r = 0; r <= c; ++r) k(r, c) = k(c, r) = double(e[packed_index(r, c)]);
@@ -631,7 +634,7 @@ Level coarsen(Level& F, int nt) {
           }
         }
       }
-  // Group children by owner (stable: owners are increasing within a cell and across cells).
+  // Group children by owner (a stable counting sort: children keep their visiting order).
   const std::size_t nv = C.elems.size();
   std::vector<std::uint32_t> vptr(nv + 1, 0);
   for (std::size_t q = 0; q < vchild.size(); q += 2) ++vptr[vchild[q] + 1];
@@ -654,7 +657,7 @@ Level coarsen(Level& F, int nt) {
     const std::uint32_t* vn = &C.enodes[C.eptr[std::size_t(v)]];
     const int nv_nodes = int(C.eptr[std::size_t(v) + 1] - C.eptr[std::size_t(v)]);
     const int m = 3 * nv_nodes;
-    Eigen::MatrixXd kc = Eigen::MatrixXd::Zero(m, m);
+    ElementMatrix kc = ElementMatrix::Zero(m, m);
     std::uint32_t cn[kMaxNodes];
     for (std::uint32_t q = vptr[std::size_t(v)]; q < vptr[std::size_t(v) + 1]; ++q) {
       const std::uint32_t p = children[q];
@@ -681,8 +684,8 @@ Level coarsen(Level& F, int nt) {
       for (int a = 0; a < nn; ++a)
         for (std::uint32_t r = F.p_ptr[cn[a]]; r < F.p_ptr[cn[a] + 1]; ++r)
           w[a][std::find(vn, vn + nv_nodes, F.p_col[r]) - vn] = F.p_w[r];
-      const Eigen::MatrixXd kf = element_matrix(F, p);
-      Eigen::MatrixXd t = Eigen::MatrixXd::Zero(3 * nn, m);
+      const ElementMatrix kf = element_matrix(F, p);
+      ElementMatrix t = ElementMatrix::Zero(3 * nn, m);
       for (int A = 0; A < nv_nodes; ++A)
         for (int a = 0; a < nn; ++a)
           if (w[a][A] != 0.0) t.middleCols<3>(3 * A) += w[a][A] * kf.middleCols<3>(3 * a);
@@ -990,7 +993,7 @@ struct ElasticSolver::Impl {
       std::uint32_t nodes[kMaxNodes];
       const int nn = L.element_nodes(p, nodes), m = 3 * nn;
       // On a one-level hierarchy this is the fine grid itself, in double precision (an exact solve).
-      const Eigen::MatrixXd ke = element_matrix(L, p);
+      const ElementMatrix ke = element_matrix(L, p);
       std::array<std::int64_t, 3 * kMaxNodes> id;
       for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) id[3 * a + c] = coarse_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
@@ -1071,7 +1074,7 @@ struct ElasticSolver::Impl {
     std::vector<Eigen::Triplet<double>> trip;
     trip.reserve(blk_elems.size() * 300);
     for (std::uint32_t p : blk_elems) {
-      const Eigen::MatrixXd ke = element_matrix(L, p);
+      const ElementMatrix ke = element_matrix(L, p);
       const int nn = L.element_nodes(p, nodes), m = 3 * nn;
       std::array<std::int32_t, 3 * kMaxNodes> id;
       for (int a = 0; a < nn; ++a)
@@ -1107,10 +1110,10 @@ struct ElasticSolver::Impl {
     std::uint32_t nodes[kMaxNodes];
     for (std::uint32_t p : blk_elems) {  // blk_r -= (A x) on the block rows
       const int nn = L.element_nodes(p, nodes);
-      Eigen::VectorXd xe(3 * nn);
+      ElementVector xe(3 * nn);
       for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) xe(3 * a + c) = L.x[3 * std::size_t(nodes[a]) + std::size_t(c)];
-      const Eigen::VectorXd t = element_matrix(L, p) * xe;
+      const ElementVector t = element_matrix(L, p) * xe;
       for (int a = 0; a < nn; ++a)
         for (int c = 0; c < 3; ++c) {
           const std::int32_t q = blk_index[3 * std::size_t(nodes[a]) + std::size_t(c)];
@@ -1211,6 +1214,31 @@ struct ElasticSolver::Impl {
     level_apply(F, masked, out, nt);
   }
 
+  double galerkin_defect() const {
+    double worst = 0.0;
+    for (std::size_t l = 1; l < levels.size(); ++l) {
+      const Level &F = levels[l - 1], &C = levels[l];
+      Vec xc(C.ndof), xf(F.ndof, 0.0), yf, ya, yb;
+      for (std::size_t i = 0; i < C.ndof; ++i) xc[i] = C.free[i] ? hash_unit(i + 7919 * l) : 0.0;
+      prolong_add(F, C, xc, xf, nt);
+      level_apply(F, xf, yf, nt);
+      restrict_to(F, C, yf, yb, nt);
+      level_apply(C, xc, ya, nt);
+      double d = 0.0, n = 0.0;
+      for (std::size_t i = 0; i < C.ndof; ++i) d += (ya[i] - yb[i]) * (ya[i] - yb[i]), n += yb[i] * yb[i];
+      if (n > 0.0) worst = std::max(worst, std::sqrt(d / n));
+    }
+    return worst;
+  }
+
+  int max_coarse_element_nodes() const {
+    int most = 0;
+    for (std::size_t l = 1; l < levels.size(); ++l)
+      for (std::size_t p = 0; p + 1 < levels[l].eptr.size(); ++p)
+        most = std::max(most, int(levels[l].eptr[p + 1] - levels[l].eptr[p]));
+    return most;
+  }
+
   std::size_t bytes() const {
     std::size_t s = force.capacity() * 8 + coarse_bytes + coarse_index.capacity() * 8 + blk_bytes;
     for (const auto& lv : levels) s += lv.bytes();
@@ -1294,6 +1322,8 @@ double ElasticSolver::setup_seconds() const { return impl_->setup_s; }
 int ElasticSolver::levels() const { return int(impl_->levels.size()); }
 std::size_t ElasticSolver::memory_bytes() const { return impl_->bytes(); }
 std::size_t ElasticSolver::stiff_block_dofs() const { return impl_->blk_dofs.size(); }
+double ElasticSolver::galerkin_defect() const { return impl_->galerkin_defect(); }
+int ElasticSolver::max_coarse_element_nodes() const { return impl_->max_coarse_element_nodes(); }
 
 ElasticSolution solve_elastic(const ElasticProblem& problem, const SolverOptions& options,
                               const std::vector<double>* initial_guess) {

@@ -157,6 +157,11 @@ class ElasticSolver {
   std::size_t memory_bytes() const;
   /// Unknowns of the fine-level stiff-body block (0 when there is none).
   std::size_t stiff_block_dofs() const;
+  /// Diagnostics of the hierarchy (tests): the largest relative defect |A_c x - P^T A_f P x| / |P^T A_f P x|
+  /// over the coarse levels for a pseudo-random x (are the stored coarse operators the Galerkin
+  /// products?), and the most nodes of any coarse element (8, or more where stiffness classes meet).
+  double galerkin_defect() const;
+  int max_coarse_element_nodes() const;
 
  private:
   struct Impl;

@@ -133,6 +133,23 @@ TEST(Multigrid, ClassSplitCoarseSpaceHelpsTheTwoGridMethod) {
   EXPECT_LT(norm(d), 1e-7 * norm(unsplit.displacement_mm));
 }
 
+// The stored coarse operators are the Galerkin products P^T A P on every level, for the eight-node
+// elements (trilinear tables) and for the larger ones where the classes meet (general path); single
+// precision allows about 1e-7. Without the split every coarse element has eight nodes.
+TEST(Multigrid, CoarseOperatorsAreGalerkinProducts) {
+  const ElasticProblem p = plated(2.0);
+  SolverOptions o = variant(Cycle::kW, 0.0);
+  const ElasticSolver split(p, o);
+  ASSERT_GE(split.levels(), 3);
+  EXPECT_GT(split.max_coarse_element_nodes(), 8);
+  EXPECT_LE(split.max_coarse_element_nodes(), 16);
+  EXPECT_LT(split.galerkin_defect(), 1e-5);
+  o.coarse_split_fraction = 0.0;
+  const ElasticSolver unsplit(p, o);
+  EXPECT_EQ(unsplit.max_coarse_element_nodes(), 8);
+  EXPECT_LT(unsplit.galerkin_defect(), 1e-5);
+}
+
 TEST(Multigrid, StiffBlockIsSkippedWhenTooLarge) {
   // A homogeneous box: every element is "stiffest", so the block would be the whole problem.
   ElasticProblem p = testing::box(8, 8, 8, 1.0, 1000.0f, 0.3f);
@@ -189,8 +206,10 @@ TEST(Multigrid, OptionsValidated) {
   EXPECT_THROW(ElasticSolver(p, o), core::InputError);
 }
 
+// At 1 mm (about 150 k dofs) the fine and first coarse levels are large enough to run their loops on
+// two threads (smaller vectors stay serial).
 TEST(Multigrid, WCycleAndBlockIndependentOfThreadCount) {
-  const ElasticProblem p = plated(2.0);
+  const ElasticProblem p = plated(1.0);
   SolverOptions o = variant(Cycle::kW, 0.9, 1);
   o.threads = 1;
   const ElasticSolution a = solve_elastic(p, o);
