@@ -30,10 +30,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "bench/fem/parse_list.hpp"
 #include "bench/fem/poro_model_file.hpp"
 #include "core/error.hpp"
 #include "defect/fe_problem.hpp"
@@ -62,14 +62,6 @@ bool reset_peak_rss() {
   if (!f) return false;
   f << "5";
   return bool(f.flush());
-}
-
-std::vector<double> parse_list(const char* s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::atof(item.c_str()));
-  return v;
 }
 
 double cpu_seconds() {
@@ -126,7 +118,7 @@ int main(int argc, char** argv) {
     const bool has = i + 1 < argc;
     if (!std::strcmp(argv[i], "--design") && has) design_path = argv[++i];
     else if (!std::strcmp(argv[i], "--defect") && has) defect_path = argv[++i];
-    else if (!std::strcmp(argv[i], "--h") && has) hs = parse_list(argv[++i]);
+    else if (!std::strcmp(argv[i], "--h") && has) hs = bench::parse_list(argv[++i]);
     else if (!std::strcmp(argv[i], "--threads") && has) opt.threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tol") && has) opt.relative_tolerance = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--jacobi-max") && has) jacobi_max = std::atoi(argv[++i]);

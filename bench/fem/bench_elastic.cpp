@@ -14,10 +14,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "bench/fem/parse_list.hpp"
 #include "bench/fem/synthetic_model.hpp"
 #include "core/error.hpp"
 #include "fem/elastic_solver.hpp"
@@ -28,14 +28,6 @@ long peak_rss_bytes() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss * 1024L;  // Linux reports kB
-}
-
-std::vector<double> parse_list(const char* s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::atof(item.c_str()));
-  return v;
 }
 
 void print(double h, bool plate, const char* name, const fgs::fem::ElasticSolution& s, int threads) {
@@ -59,7 +51,7 @@ int main(int argc, char** argv) {
   bool jacobi = true, plate = true;
   for (int i = 1; i < argc; ++i) {
     const bool has = i + 1 < argc;
-    if (!std::strcmp(argv[i], "--h") && has) hs = parse_list(argv[++i]);
+    if (!std::strcmp(argv[i], "--h") && has) hs = fgs::bench::parse_list(argv[++i]);
     else if (!std::strcmp(argv[i], "--threads") && has) opt.threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tol") && has) opt.relative_tolerance = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--jacobi-max") && has) jacobi_max = std::atoi(argv[++i]);

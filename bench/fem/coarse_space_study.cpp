@@ -20,10 +20,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "bench/fem/parse_list.hpp"
 #include "core/error.hpp"
 #include "defect/fe_problem.hpp"
 #include "evaluate/scaffold_case.hpp"
@@ -51,14 +51,6 @@ struct Level {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::vector<double> parse_list(const char* s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::atof(item.c_str()));
-  return v;
 }
 
 void finish_level(Level& L) {
@@ -355,7 +347,7 @@ int main(int argc, char** argv) {
     const bool has = i + 1 < argc;
     if (!std::strcmp(argv[i], "--design") && has) design_path = argv[++i];
     else if (!std::strcmp(argv[i], "--h") && has) h = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--split") && has) splits = parse_list(argv[++i]);
+    else if (!std::strcmp(argv[i], "--split") && has) splits = bench::parse_list(argv[++i]);
     else if (!std::strcmp(argv[i], "--coarse") && has) coarse_max = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--levels") && has) max_levels = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--smooth") && has) g_smooth = std::atof(argv[++i]);
