@@ -59,7 +59,6 @@ void finish_level(Level& L) {
   L.free.assign(std::size_t(n), 0);
   double dmax = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) dmax = std::max(dmax, L.A.coeff(i, i));
-  std::vector<Eigen::Triplet<double>> fix;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double d = L.A.coeff(i, i);
     if (d > 1e-14 * dmax) {
@@ -103,24 +102,27 @@ Level fine_level(const fgs::fem::ElasticProblem& pb, double split, std::vector<i
   for (float e : pb.youngs_MPa) emax = std::max(emax, e);
   const float thr = split > 0.0 ? float(split) * emax : 2.0f * emax + 1.0f;
   std::vector<std::uint8_t> stiff(nn, 0);
-  auto enodes = [&](int i, int j, int k, std::size_t* out) {
-    for (int a = 0; a < 8; ++a) {
-      const auto c = fem::hex8::corner(a);
-      out[a] = fem::node_index(pb.grid, i + c[0], j + c[1], k + c[2]);
-    }
-  };
-  std::size_t nodes[8];
-  for (int k = 0; k < L.nz; ++k)
-    for (int j = 0; j < L.ny; ++j)
-      for (int i = 0; i < L.nx; ++i) {
-        const std::size_t e = std::size_t(i) + std::size_t(L.nx) * (std::size_t(j) + std::size_t(L.ny) * std::size_t(k));
-        if (!(pb.youngs_MPa[e] > 0.0f)) continue;
-        enodes(i, j, k, nodes);
-        for (std::size_t n : nodes) {
-          if (node_of_grid[n] < 0) node_of_grid[n] = 0;
-          if (pb.youngs_MPa[e] >= thr) stiff[n] = 1;
+  // body(element, its 8 grid nodes) over the active elements.
+  auto for_active = [&](auto&& body) {
+    std::size_t nodes[8];
+    for (int k = 0; k < L.nz; ++k)
+      for (int j = 0; j < L.ny; ++j)
+        for (int i = 0; i < L.nx; ++i) {
+          const std::size_t e = std::size_t(i) + std::size_t(L.nx) * (std::size_t(j) + std::size_t(L.ny) * std::size_t(k));
+          if (!(pb.youngs_MPa[e] > 0.0f)) continue;
+          for (int a = 0; a < 8; ++a) {
+            const auto c = fem::hex8::corner(a);
+            nodes[a] = fem::node_index(pb.grid, i + c[0], j + c[1], k + c[2]);
+          }
+          body(e, nodes);
         }
-      }
+  };
+  for_active([&](std::size_t e, const std::size_t* nodes) {
+    for (int a = 0; a < 8; ++a) {
+      if (node_of_grid[nodes[a]] < 0) node_of_grid[nodes[a]] = 0;
+      if (pb.youngs_MPa[e] >= thr) stiff[nodes[a]] = 1;
+    }
+  });
   int count = 0;
   for (std::size_t g = 0; g < nn; ++g)
     if (node_of_grid[g] >= 0) {
@@ -131,22 +133,17 @@ Level fine_level(const fgs::fem::ElasticProblem& pb, double split, std::vector<i
   std::vector<Eigen::Triplet<double>> t;
   const auto& kl = fem::hex8::unit_lambda_stiffness();
   const auto& km = fem::hex8::unit_mu_stiffness();
-  for (int k = 0; k < L.nz; ++k)
-    for (int j = 0; j < L.ny; ++j)
-      for (int i = 0; i < L.nx; ++i) {
-        const std::size_t e = std::size_t(i) + std::size_t(L.nx) * (std::size_t(j) + std::size_t(L.ny) * std::size_t(k));
-        if (!(pb.youngs_MPa[e] > 0.0f)) continue;
-        enodes(i, j, k, nodes);
-        const double hl = pb.grid.h * fem::hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]);
-        const double hm = pb.grid.h * fem::hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]);
-        int id[24];
-        for (int a = 0; a < 8; ++a)
-          for (int c = 0; c < 3; ++c)
-            id[3 * a + c] = ((pb.fixed[nodes[a]] >> c) & 1) ? -1 : 3 * node_of_grid[nodes[a]] + c;
-        for (int r = 0; r < 24; ++r)
-          for (int c = 0; c < 24; ++c)
-            if (id[r] >= 0 && id[c] >= 0) t.emplace_back(id[r], id[c], hl * kl(r, c) + hm * km(r, c));
-      }
+  for_active([&](std::size_t e, const std::size_t* nodes) {
+    const double hl = pb.grid.h * fem::hex8::lame_lambda(pb.youngs_MPa[e], pb.poisson[e]);
+    const double hm = pb.grid.h * fem::hex8::lame_mu(pb.youngs_MPa[e], pb.poisson[e]);
+    int id[24];
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c)
+        id[3 * a + c] = ((pb.fixed[nodes[a]] >> c) & 1) ? -1 : 3 * node_of_grid[nodes[a]] + c;
+    for (int r = 0; r < 24; ++r)
+      for (int c = 0; c < 24; ++c)
+        if (id[r] >= 0 && id[c] >= 0) t.emplace_back(id[r], id[c], hl * kl(r, c) + hm * km(r, c));
+  });
   L.A.resize(3 * count, 3 * count);
   L.A.setFromTriplets(t.begin(), t.end());
   finish_level(L);
@@ -185,12 +182,6 @@ void improve_prolongation(const Level& F, SpMat& P) {
     // the row's coarse nodes (so the sum over coarse nodes of each component's weight is unchanged).
     const Eigen::Index n = P.rows();
     for (Eigen::Index i = 0; i < n; ++i) {
-      const int comp = int(i % 3);
-      double sum_same = 0.0;
-      int cnt = 0;
-      for (SpMat::InnerIterator it(P, i); it; ++it)
-        if (int(it.col() % 3) == comp) ++cnt;
-      if (cnt == 0) continue;
       // update restricted to pattern
       std::vector<std::pair<int, double>> upd;
       for (SpMat::InnerIterator it(P, i); it; ++it) upd.emplace_back(int(it.col()), S.coeff(i, it.col()));
@@ -199,7 +190,6 @@ void improve_prolongation(const Level& F, SpMat& P) {
       int cntc[3] = {0, 0, 0};
       for (auto& u : upd) mean[u.first % 3] += u.second, ++cntc[u.first % 3];
       for (int cc = 0; cc < 3; ++cc) if (cntc[cc]) mean[cc] /= cntc[cc];
-      (void)sum_same;
       std::size_t q = 0;
       for (SpMat::InnerIterator it(P, i); it; ++it, ++q)
         it.valueRef() -= (g_emin_omega / F.lmax) * (upd[q].second - mean[upd[q].first % 3]);
@@ -303,13 +293,11 @@ void chebyshev(const Level& L, bool zero_init) {
     dvec = L.inv_diag.cwiseProduct(L.r) / theta;
     L.x += dvec;
   }
-  for (int k = 1; k < 2; ++k) {
-    const double rho_new = 1.0 / (2.0 * sigma - rho);
-    L.r = L.b - L.A * L.x;
-    dvec = rho_new * rho * dvec + (2.0 * rho_new / delta) * L.inv_diag.cwiseProduct(L.r);
-    L.x += dvec;
-    rho = rho_new;
-  }
+  // Second step (degree 2, as the solver's default).
+  const double rho_new = 1.0 / (2.0 * sigma - rho);
+  L.r = L.b - L.A * L.x;
+  dvec = rho_new * rho * dvec + (2.0 * rho_new / delta) * L.inv_diag.cwiseProduct(L.r);
+  L.x += dvec;
 }
 
 struct Hierarchy {
