@@ -41,7 +41,7 @@ endfunction()
 
 # Modules: arrows only point down this list (see README, "Architecture").
 foreach(module src/core src/geometry src/porosity src/fem src/defect src/abm src/evaluate
-               src/search objectives src/io src/cli)
+               src/search objectives src/study src/io src/cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

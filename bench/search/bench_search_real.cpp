@@ -40,8 +40,8 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
-#include "io/defect_io.hpp"
 #include "io/study_io.hpp"
+#include "study/candidates.hpp"
 #include "objectives/objective.hpp"
 #include "search/cache.hpp"
 #include "search/evaluator.hpp"
@@ -143,14 +143,16 @@ int main(int argc, char** argv) {
     return usage();
 
   try {
-    const io::Study study = io::load_study(study_path);
+    const study::Study study = io::load_study(study_path);
     if (study.objectives.size() != 2) {
       std::fprintf(stderr, "%s: a Pareto study with two objectives is needed\n", study_path.c_str());
       return 2;
     }
-    const defect::DefectSpec spec = io::load_defect(study.defect_path.string());
-    const io::DesignEvaluator evaluator = io::coupled_evaluator(spec);
-    const search::Problem problem = io::study_problem(study, study.fidelity, evaluator);
+    const study::DesignEvaluator evaluator = study::coupled_evaluator(study.defect);
+    const study::ResolvedObjectives resolved = study::resolve_objectives(study);
+    study::CandidateMemo memo(study);
+    const search::Problem problem =
+        study::make_problem(study, resolved, study.fidelity, evaluator, memo);
     search::FileCache cache(cache_path);
     std::fprintf(stderr, "cache %s: %zu evaluations loaded\n", cache_path.c_str(), cache.loaded());
     const double tol = study.search.constraint_tol;

@@ -14,9 +14,11 @@
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
-#include "defect/defect_spec.hpp"
-#include "io/defect_io.hpp"
+#include "core/format.hpp"
 #include "io/study_io.hpp"
+#include "search/cache.hpp"
+#include "study/candidates.hpp"
+#include "study/run.hpp"
 
 namespace fgs::cli {
 
@@ -34,40 +36,56 @@ void add_search_options(CLI::App& app) {
 }  // namespace
 
 /// Shared by `search` and `pareto`: run the study named by common.input with the coupled evaluator.
-int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache,
+int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache_option,
                       bool no_final) {
-  // 1. Inputs.
-  io::Study study = io::load_study(common.input);
+  // 1. Inputs: the study and the defect and design files it names.
+  study::Study study = io::load_study(common.input);
   if (no_final) study.final_fidelity.reset();
-  const defect::DefectSpec spec = io::load_defect(study.defect_path.string());
-  auto check_lattice = [&](const io::StudyFidelity& f, const std::string& key) {
-    if (std::abs(f.fidelity.lattice_mm - spec.mesh.lattice_mm) > 1e-12)
-      throw core::InputError(common.input, key, std::to_string(f.fidelity.lattice_mm),
-                             "equal to the defect's mesh.lattice_mm (" +
-                                 std::to_string(spec.mesh.lattice_mm) + ")");
-  };
-  check_lattice(study.fidelity, "fidelity.lattice_mm");
-  if (study.final_fidelity) check_lattice(*study.final_fidelity, "fidelity.final.lattice_mm");
+  if (auto rule = study::lattice_rule(study.fidelity, study.defect); !rule.empty())
+    throw core::InputError(common.input, "fidelity.lattice_mm",
+                           core::format_number(study.fidelity.fidelity.lattice_mm), rule);
+  if (study.final_fidelity)
+    if (auto rule = study::lattice_rule(*study.final_fidelity, study.defect); !rule.empty())
+      throw core::InputError(common.input, "fidelity.final.lattice_mm",
+                             core::format_number(study.final_fidelity->fidelity.lattice_mm), rule);
 
-  // 2. The evaluator: closure + defect lattice + coupled day loop, one design at one fidelity.
-  const io::DesignEvaluator evaluator = io::coupled_evaluator(spec);
+  // 2. The evaluation cache: every evaluation of every run of this study, appended as it completes.
+  const std::filesystem::path out_dir = common.run_dir();
+  const std::filesystem::path cache_path =
+      cache_option.empty() ? std::filesystem::path(out_dir.string() + ".cache")
+                           : std::filesystem::path(cache_option);
+  search::FileCache cache(cache_path);
+  const std::size_t foreign = cache.count_keys(
+      [&study](const std::string& key) { return study::is_foreign_cache_key(study, key); });
+  if (foreign > 0)
+    progress(common,
+             common.subcommand + " cache " + cache_path.string() + ": " + std::to_string(foreign) +
+                 " records of another model version are ignored (this is model version " +
+                 study.model_version + ")",
+             true);
+  if (cache.loaded() > foreign)
+    progress(common,
+             common.subcommand + " resuming: " + std::to_string(cache.loaded() - foreign) +
+                 " cached evaluations in " + cache_path.string(),
+             true);
 
-  // 3-5. Search, outputs.
-  io::StudyRunOptions o;
-  o.out_dir = common.run_dir();
-  o.cache_path = cache;
+  // 3. The search with the coupled evaluator (closure + defect lattice + day loop per candidate).
+  study::RunOptions o;
   o.pareto = pareto;
   o.threads = common.threads;
-  o.subcommand = common.subcommand;
   o.progress = [&common](const std::string& line, bool final) {
     progress(common, common.subcommand + " " + line, final);
   };
-  const io::StudyRunResult r = io::run_study(study, evaluator, o);
+  const study::StudyResult r =
+      study::run_study(study, study::coupled_evaluator(study.defect), cache, o);
+
+  // 4. The run folder.
+  io::write_study_run(study, r, {out_dir, cache_path, common.subcommand, common.threads});
   progress(common,
-           common.subcommand + " done: " + std::to_string(r.front_size) +
+           common.subcommand + " done: " + std::to_string(r.front.size()) +
                (pareto ? " non-dominated designs" : " best design") + ", " +
                std::to_string(r.evaluations) + " evaluations (" + std::to_string(r.cache_hits) +
-               " cached), " + core::to_string(r.status) + " -> " + o.out_dir.string(),
+               " cached), " + core::to_string(r.status) + " -> " + out_dir.string(),
            true);
   return r.status == core::SolveStatus::kInfeasible ? 1 : 0;
 }

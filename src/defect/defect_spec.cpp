@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/fingerprint.hpp"
 #include "core/format.hpp"
 
 namespace fgs::defect {
@@ -101,6 +102,51 @@ void DefectSpec::validate() const {
   for (double len : lengths)
     if (len / mesh.lattice_mm < 2.0)
       fail("mesh.lattice_mm", mesh.lattice_mm, "every length must span at least 2 lattice sites");
+}
+
+std::string fingerprint(const DefectSpec& s) {
+  core::Fingerprint f;
+  f.add("bone.outer_diameter_mm", s.bone_outer_diameter_mm)
+      .add("bone.inner_diameter_mm", s.bone_inner_diameter_mm)
+      .add("bone.distal_segment_mm", s.distal_segment_mm)
+      .add("bone.proximal_segment_mm", s.proximal_segment_mm)
+      .add("bone.marrow", s.marrow)
+      .add("defect.length_mm", s.defect_length_mm)
+      .add("scaffold.diameter_mm", s.scaffold_diameter_mm)
+      .add("scaffold.height_mm", s.scaffold_height_mm)
+      .add("scaffold.offset_mm", s.scaffold_offset_mm)
+      .add("callus.thickness_mm", s.callus_thickness_mm)
+      .add("callus.overlap_mm", s.callus_overlap_mm);
+  f.add("plate.width_mm", s.plate.width_mm)
+      .add("plate.thickness_mm", s.plate.thickness_mm)
+      .add("plate.length_mm", s.plate.length_mm)
+      .add("plate.gap_mm", s.plate.gap_mm);
+  f.add("screws.count_per_segment", s.screws.count_per_segment)
+      .add("screws.diameter_mm", s.screws.diameter_mm)
+      .add("screws.positions_mm", s.screws.positions_mm);
+  const std::pair<const char*, const SiteMaterial*> materials[] = {
+      {"granulation", &s.materials.granulation},     {"fibrous", &s.materials.fibrous},
+      {"cartilage", &s.materials.cartilage},         {"immature_bone", &s.materials.immature_bone},
+      {"mature_bone", &s.materials.mature_bone},     {"cortical_bone", &s.materials.cortical_bone},
+      {"marrow", &s.materials.marrow},               {"titanium", &s.materials.titanium},
+      {"steel", &s.materials.steel}};
+  for (const auto& [name, m] : materials) {
+    const std::string k = std::string("materials.") + name;
+    f.add(k + ".youngs_MPa", m->youngs_MPa)
+        .add(k + ".poisson", m->poisson)
+        .add(k + ".permeability_mm4_per_Ns", m->permeability_mm4_per_Ns)
+        .add(k + ".porosity", m->porosity)
+        .add(k + ".grain_bulk_MPa", m->grain_bulk_MPa)
+        .add(k + ".fluid_bulk_MPa", m->fluid_bulk_MPa);
+  }
+  f.add("load.axial_N", s.load.axial_N)
+      .add("load.moment_Nmm", s.load.moment_Nmm)
+      .add("load.moment_axis", std::vector<double>(s.load.moment_axis.begin(), s.load.moment_axis.end()));
+  f.add("mesh.lattice_mm", s.mesh.lattice_mm)
+      .add("mesh.fe_factor", s.mesh.fe_factor)
+      .add("mesh.margin_mm", s.mesh.margin_mm)
+      .add("mesh.grid_multiple", s.mesh.grid_multiple);
+  return f.text();
 }
 
 }  // namespace fgs::defect

@@ -89,4 +89,8 @@ struct DefectSpec {
   double total_length_mm() const { return distal_segment_mm + defect_length_mm + proximal_segment_mm; }
 };
 
+/// Canonical text of every field that changes the model (not the name or description), for cache
+/// keys: equal fingerprints mean equal defect models.
+std::string fingerprint(const DefectSpec& spec);
+
 }  // namespace fgs::defect

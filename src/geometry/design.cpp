@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/fingerprint.hpp"
 #include "core/format.hpp"
 
 namespace fgs::geometry {
@@ -164,6 +165,35 @@ std::vector<std::string> names_axial_mode() { return {"symmetric", "monotone"}; 
 std::vector<std::string> names_shape() { return {"linear", "cosine", "power", "piecewise"}; }
 std::vector<std::string> names_closure_variable() {
   return {"cell_size", "strut_ratio", "level", "pore_scale", "pore_start", "pore_end"};
+}
+
+std::string fingerprint(const Design& d) {
+  core::Fingerprint f;
+  auto profile_1d = [&f](const char* key, const Profile1D& p) {
+    const std::string k = key;
+    f.add(k + ".shape", to_string(p.shape)).add(k + ".start", p.start).add(k + ".end", p.end);
+    f.add(k + ".exponent", p.exponent).add(k + ".s", p.s).add(k + ".values", p.values);
+  };
+  f.add("envelope.diameter_mm", d.envelope.diameter_mm)
+      .add("envelope.height_mm", d.envelope.height_mm)
+      .add("envelope.inner_diameter_mm", d.envelope.inner_diameter_mm);
+  f.add("profile.family", to_string(d.profile.family))
+      .add("profile.pore_mm", d.profile.pore_mm)
+      .add("profile.scale", d.profile.scale)
+      .add("profile.axial_mode", to_string(d.profile.axial_mode));
+  profile_1d("profile.axial", d.profile.axial);
+  profile_1d("profile.radial", d.profile.radial);
+  f.add("lattice.type", to_string(d.lattice.type))
+      .add("lattice.grading", to_string(d.lattice.grading))
+      .add("lattice.cell_mm", d.lattice.cell_mm)
+      .add("lattice.strut_ratio", d.lattice.strut_ratio)
+      .add("lattice.level", d.lattice.level);
+  f.add("closure.variable", to_string(d.closure.variable))
+      .add("closure.target_porosity", d.closure.target_porosity)
+      .add("closure.min_pore_mm", d.closure.min_pore_mm)
+      .add("closure.min_strut_mm", d.closure.min_strut_mm)
+      .add("closure.model_offset", d.closure.model_offset);
+  return f.text();
 }
 
 }  // namespace fgs::geometry

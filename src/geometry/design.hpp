@@ -117,6 +117,10 @@ struct ValidationError {
 ValidationError validate(const Design& design);
 
 /// Names used in design files.
+/// Canonical text of every field that shapes the scaffold (not the name or description), for cache
+/// keys: equal fingerprints mean equal geometry inputs.
+std::string fingerprint(const Design& design);
+
 const char* to_string(LatticeType v);
 const char* to_string(Grading v);
 const char* to_string(ProfileFamily v);

@@ -10,9 +10,6 @@ target_link_libraries(fgs_io PUBLIC fgs_core nlohmann_json::nlohmann_json PNG::P
 if(TARGET tomlplusplus::tomlplusplus)
   target_link_libraries(fgs_io PUBLIC tomlplusplus::tomlplusplus)
 endif()
-# io may read and write every module's option and result structs.
-foreach(dep fgs_geometry fgs_porosity fgs_fem fgs_defect fgs_abm fgs_evaluate fgs_search fgs_objectives)
-  if(TARGET ${dep})
-    target_link_libraries(fgs_io PUBLIC ${dep})
-  endif()
-endforeach()
+# io reads and writes the option and result structs of the modules below it: designs, defects, the
+# regeneration state (checkpoints) and studies (whose headers bring the search and evaluate structs).
+target_link_libraries(fgs_io PUBLIC fgs_geometry fgs_defect fgs_evaluate fgs_study)

@@ -80,6 +80,13 @@ std::size_t MemoryCache::size() const {
   return map_.size();
 }
 
+std::size_t MemoryCache::count_keys(const std::function<bool(const std::string&)>& predicate) const {
+  std::lock_guard lock(mutex_);
+  std::size_t n = 0;
+  for (const auto& [key, outcome] : map_) n += predicate(key) ? 1 : 0;
+  return n;
+}
+
 std::string format_cache_line(const std::string& key, const Outcome& outcome) {
   std::string line = kTag;
   line += '\t' + escape(key);

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -31,6 +32,8 @@ class MemoryCache : public EvaluationCache {
   std::optional<Outcome> find(const std::string& key) const override;
   void store(const std::string& key, const Outcome& outcome) override;
   std::size_t size() const override;
+  /// Number of keys for which `predicate` is true.
+  std::size_t count_keys(const std::function<bool(const std::string&)>& predicate) const;
 
  protected:
   mutable std::mutex mutex_;
