@@ -38,16 +38,9 @@ void add_search_options(CLI::App& app) {
 /// Shared by `search` and `pareto`: run the study named by common.input with the coupled evaluator.
 int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache_option,
                       bool no_final) {
-  // 1. Inputs: the study and the defect and design files it names.
+  // 1. Inputs: the study and the defect and design files it names (checked against each other).
   study::Study study = io::load_study(common.input);
   if (no_final) study.final_fidelity.reset();
-  if (auto rule = study::lattice_rule(study.fidelity, study.defect); !rule.empty())
-    throw core::InputError(common.input, "fidelity.lattice_mm",
-                           core::format_number(study.fidelity.fidelity.lattice_mm), rule);
-  if (study.final_fidelity)
-    if (auto rule = study::lattice_rule(*study.final_fidelity, study.defect); !rule.empty())
-      throw core::InputError(common.input, "fidelity.final.lattice_mm",
-                             core::format_number(study.final_fidelity->fidelity.lattice_mm), rule);
 
   // 2. The evaluation cache: every evaluation of every run of this study, appended as it completes.
   const std::filesystem::path out_dir = common.run_dir();

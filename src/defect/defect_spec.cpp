@@ -104,6 +104,16 @@ void DefectSpec::validate() const {
       fail("mesh.lattice_mm", mesh.lattice_mm, "every length must span at least 2 lattice sites");
 }
 
+ElementFactor element_factor(const DefectSpec& spec, double element_mm) {
+  const double ratio = element_mm / spec.mesh.lattice_mm;
+  const int k = std::isfinite(ratio) && ratio < 1e6 ? int(std::lround(ratio)) : 0;
+  if (!(element_mm > 0) || k < 1 || std::abs(ratio - k) > 1e-6 || spec.mesh.grid_multiple % k != 0)
+    return {0, "an integer multiple k of mesh.lattice_mm (" + core::format_number(spec.mesh.lattice_mm) +
+                   ") with k dividing mesh.grid_multiple (" + std::to_string(spec.mesh.grid_multiple) +
+                   ")"};
+  return {k, ""};
+}
+
 std::string fingerprint(const DefectSpec& s) {
   core::Fingerprint f;
   f.add("bone.outer_diameter_mm", s.bone_outer_diameter_mm)

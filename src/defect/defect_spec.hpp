@@ -89,6 +89,15 @@ struct DefectSpec {
   double total_length_mm() const { return distal_segment_mm + defect_length_mm + proximal_segment_mm; }
 };
 
+/// The FE element edge `element_mm` [mm] in lattice sites, or the rule it breaks: it must be an
+/// integer multiple k of mesh.lattice_mm with k dividing mesh.grid_multiple, so elements tile the lattice exactly (the one
+/// owner of that rule; the CLI, study files and the day loop all ask here).
+struct ElementFactor {
+  int sites = 0;     ///< sites per element edge (0 when the rule is broken)
+  std::string rule;  ///< empty when the size is valid
+};
+ElementFactor element_factor(const DefectSpec& spec, double element_mm);
+
 /// Canonical text of every field that changes the model (not the name or description), for cache
 /// keys: equal fingerprints mean equal defect models.
 std::string fingerprint(const DefectSpec& spec);

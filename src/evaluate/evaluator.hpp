@@ -5,6 +5,8 @@
 #include <functional>
 #include <string>
 
+#include "core/violation.hpp"
+
 #include "evaluate/evaluation.hpp"
 
 namespace fgs::geometry {
@@ -37,6 +39,12 @@ struct Fidelity {
   int first_fe_update_day = 6;   ///< ... from this day on; stimulus held in between
   std::uint64_t seed = 1;        ///< ABM random seed
   StimulusModel stimulus = StimulusModel::kPoroelastic;  ///< FE model of the mechanical stimulus
+
+  static constexpr int kMaxHorizonDays = 2000;
+  /// The first rule broken (the one owner of these ranges): horizon in [0, kMaxHorizonDays],
+  /// lattice_mm > 0, fe_element_mm >= lattice_mm, FE updates every >= 1 day from day >= 1. That the
+  /// element tiles a defect's lattice is defect::element_factor's rule.
+  core::Violation validate() const;
 };
 
 /// "poroelastic" or "elastic" (the names study files and the command line use).

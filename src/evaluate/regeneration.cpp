@@ -112,15 +112,25 @@ TissueSnapshot snapshot(const defect::DefectModel& model, const abm::Regeneratio
 
 }  // namespace
 
+core::Violation Fidelity::validate() const {
+  auto bad = [](const char* key, double v, std::string rule) {
+    return core::Violation{key, core::format_number(v), std::move(rule)};
+  };
+  if (horizon_days < 0 || horizon_days > kMaxHorizonDays)
+    return bad("horizon_days", horizon_days, "must be in [0, " + std::to_string(kMaxHorizonDays) + "]");
+  if (!(lattice_mm > 0)) return bad("lattice_mm", lattice_mm, "must be > 0");
+  if (!(fe_element_mm >= lattice_mm)) return bad("fe_element_mm", fe_element_mm, "must be >= lattice_mm");
+  if (fe_update_every_days < 1) return bad("fe_update_every_days", fe_update_every_days, "must be >= 1");
+  if (first_fe_update_day < 1) return bad("first_fe_update_day", first_fe_update_day, "must be >= 1");
+  return {};
+}
+
 void RegenerationOptions::validate() const {
   auto bad = [](const std::string& key, double v, const std::string& rule) {
     throw core::InputError("evaluation options", key, core::format_number(v), rule);
   };
-  if (fidelity.horizon_days < 0 || fidelity.horizon_days > 2000) bad("horizon_days", fidelity.horizon_days, "must be in [0, 2000]");
-  if (!(fidelity.lattice_mm > 0)) bad("lattice_mm", fidelity.lattice_mm, "must be > 0");
-  if (!(fidelity.fe_element_mm >= fidelity.lattice_mm)) bad("fe_element_mm", fidelity.fe_element_mm, "must be >= lattice_mm");
-  if (fidelity.fe_update_every_days < 1) bad("fe_update_every_days", fidelity.fe_update_every_days, "must be >= 1");
-  if (fidelity.first_fe_update_day < 1) bad("first_fe_update_day", fidelity.first_fe_update_day, "must be >= 1");
+  if (const core::Violation v = fidelity.validate(); !v.ok())
+    throw core::InputError("evaluation options", v.key, v.value, v.rule);
   if (moving_average_days < 1 || moving_average_days > 100) bad("moving_average_days", moving_average_days, "must be in [1, 100]");
   if (!(ramp_time_s > 0)) bad("ramp_time_s", ramp_time_s, "must be > 0");
   if (ramp_steps < 1 || ramp_steps > 100) bad("ramp_steps", ramp_steps, "must be in [1, 100]");
@@ -137,11 +147,11 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   if (std::abs(fid.lattice_mm - model.lattice.h) > 1e-9)
     throw core::InputError("evaluation options", "lattice_mm", core::format_number(fid.lattice_mm),
                            "must equal the defect's mesh.lattice_mm (" + std::to_string(model.lattice.h) + ")");
-  const double ratio = fid.fe_element_mm / model.lattice.h;
-  const int k = int(std::lround(ratio));
-  if (std::abs(ratio - k) > 1e-6 || model.spec.mesh.grid_multiple % k != 0)
+  const defect::ElementFactor element = defect::element_factor(model.spec, fid.fe_element_mm);
+  if (element.sites == 0)
     throw core::InputError("evaluation options", "fe_element_mm", core::format_number(fid.fe_element_mm),
-                           "must be lattice_mm times a divisor of the defect's mesh.grid_multiple");
+                           element.rule);
+  const int k = element.sites;
 
   RegenerationRun run;
   Evaluation& ev = run.evaluation;

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/violation.hpp"
+
 namespace fgs::geometry {
 
 /// Lattice families, each an implicit field in "lattice coordinates" u (one unit = one local cell).
@@ -108,12 +110,9 @@ struct Design {
   Closure closure;
 };
 
-/// Empty string if the design is valid, otherwise "<key>: <value>: <rule>" for the first problem found
-/// (keys are the design-file keys, e.g. "lattice.cell_mm").
-struct ValidationError {
-  std::string key, value, rule;
-  bool ok() const { return key.empty(); }
-};
+/// The first rule a design breaks (empty when valid; keys are the design-file keys, e.g.
+/// "lattice.cell_mm"), in the project's one validation convention.
+using ValidationError = core::Violation;
 ValidationError validate(const Design& design);
 
 /// Names used in design files.

@@ -28,21 +28,26 @@ Enum enum_from(const StrictTable& t, const std::string& key, const std::vector<s
   return static_cast<Enum>(std::find(names.begin(), names.end(), value) - names.begin());
 }
 
-study::Fidelity read_fidelity(const StrictTable& t) {
+/// The fidelity table; its ranges are evaluate::Fidelity::validate's and the element size must tile
+/// the study's defect (defect::element_factor).
+study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& defect) {
   study::Fidelity f;
   auto& fd = f.fidelity;
-  fd.horizon_days = static_cast<int>(t.integer("horizon_days", {0, 1000}));
-  fd.fe_element_mm = t.number_or("fe_element_mm", fd.fe_element_mm, {0.0, 10.0, true});
-  fd.lattice_mm = t.number_or("lattice_mm", fd.lattice_mm, {0.0, 10.0, true});
+  const Range any_int{-1e9, 1e9};  // a type check only: the rules are Fidelity::validate's
+  fd.horizon_days = static_cast<int>(t.integer("horizon_days", any_int));
+  fd.fe_element_mm = t.number_or("fe_element_mm", fd.fe_element_mm);
+  fd.lattice_mm = t.number_or("lattice_mm", fd.lattice_mm);
   fd.fe_update_every_days =
-      static_cast<int>(t.integer_or("fe_update_every_days", fd.fe_update_every_days, {1, 1000}));
+      static_cast<int>(t.integer_or("fe_update_every_days", fd.fe_update_every_days, any_int));
   fd.first_fe_update_day =
-      static_cast<int>(t.integer_or("first_fe_update_day", fd.first_fe_update_day, {0, 1000}));
+      static_cast<int>(t.integer_or("first_fe_update_day", fd.first_fe_update_day, any_int));
   if (t.has("stimulus"))
     fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
-  const double ratio = fd.fe_element_mm / fd.lattice_mm;
-  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio)
-    t.fail("fe_element_mm", format_number(fd.fe_element_mm), "an integer multiple of lattice_mm");
+  if (const core::Violation v = fd.validate(); !v.ok()) t.fail(v.key, v.value, v.rule);
+  if (auto rule = study::lattice_rule(f, defect); !rule.empty())
+    t.fail("lattice_mm", format_number(fd.lattice_mm), rule);
+  if (auto e = defect::element_factor(defect, fd.fe_element_mm); e.sites == 0)
+    t.fail("fe_element_mm", format_number(fd.fe_element_mm), e.rule);
   if (t.has("seeds")) {
     f.seeds.clear();
     for (double s : t.numbers("seeds", 1, 64, {0, 9.0e15})) {
@@ -136,8 +141,8 @@ study::Study parse_study(const std::string& text, const std::string& name, const
   }
 
   const StrictTable fid = root.table("fidelity");
-  s.fidelity = read_fidelity(fid);
-  if (auto final_table = fid.table_opt("final")) s.final_fidelity = read_fidelity(*final_table);
+  s.fidelity = read_fidelity(fid, s.defect);
+  if (auto final_table = fid.table_opt("final")) s.final_fidelity = read_fidelity(*final_table, s.defect);
 
   // Defaults come from study::default_search_options() / default_pareto_options(); a key only
   // overrides its field.
