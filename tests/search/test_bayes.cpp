@@ -1,0 +1,298 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include "analytic.hpp"
+#include "core/rng.hpp"
+#include "search/bayes.hpp"
+
+using namespace fgs::search;
+using fgs::core::SolveStatus;
+using fgs::search::testing::exact_hypervolume;
+using fgs::search::testing::two_objective;
+
+namespace {
+
+BayesOptions small_options(int budget, int q = 1) {
+  BayesOptions o;
+  o.max_evaluations = budget;
+  o.batch_size = q;
+  o.initial_samples = 6;
+  o.candidates = 400;
+  o.restarts = 3;
+  o.gp_starts = 2;
+  o.threads = 1;
+  return o;
+}
+
+// Hypervolume of the feasible records in the problems' exact normalisation (ideal (0, 0), nadir
+// (1, 1)), reference (1.1, 1.1).
+double exact_box_hypervolume(const Problem& p, const std::vector<Record>& history) {
+  std::vector<Point2> pts;
+  for (const auto& r : history)
+    if (r.feasible(p, 1e-6)) pts.push_back({r.outcome.objectives[0], r.outcome.objectives[1]});
+  return hypervolume_2d(pts, {1.1, 1.1});
+}
+
+double random_hypervolume(const Problem& p, int budget, std::uint64_t seed) {
+  fgs::core::Rng rng(seed, 99);
+  std::vector<Point2> pts;
+  for (int i = 0; i < budget; ++i) {
+    const std::vector<double> x{rng.uniform(), rng.uniform()};
+    const Outcome o = p.evaluate(x);
+    if (o.ok) pts.push_back({o.objectives[0], o.objectives[1]});
+  }
+  return hypervolume_2d(pts, {1.1, 1.1});
+}
+
+void expect_same_history(const ParetoResult& a, const ParetoResult& b, const char* what) {
+  ASSERT_EQ(a.history.size(), b.history.size()) << what;
+  for (std::size_t i = 0; i < a.history.size(); ++i) {
+    ASSERT_EQ(a.history[i].x, b.history[i].x) << what << " record " << i;
+    ASSERT_EQ(a.history[i].task, b.history[i].task) << what << " record " << i;
+  }
+  EXPECT_EQ(a.archive, b.archive) << what;
+  EXPECT_EQ(a.hypervolume, b.hypervolume) << what;
+}
+
+}  // namespace
+
+TEST(BayesOptions, DefaultsAreValidAndBrokenRulesNameTheirKey) {
+  EXPECT_EQ(BayesOptions{}.validate(), "");
+  EXPECT_FALSE(BayesOptions{}.violation());
+  struct Case {
+    void (*breaks)(BayesOptions&);
+    const char* key;
+  };
+  for (const Case& c : {Case{[](BayesOptions& o) { o.batch_size = 0; }, "batch_size"},
+                        Case{[](BayesOptions& o) { o.max_evaluations = 0; }, "max_evaluations"},
+                        Case{[](BayesOptions& o) { o.initial_samples = -2; }, "initial_samples"},
+                        Case{[](BayesOptions& o) { o.noise_floor = 0; }, "noise_floor"},
+                        Case{[](BayesOptions& o) { o.restarts = 0; }, "restarts"},
+                        Case{[](BayesOptions& o) { o.candidates = -1; }, "candidates"},
+                        Case{[](BayesOptions& o) { o.gp_starts = 0; }, "gp_starts"},
+                        Case{[](BayesOptions& o) { o.reference = {1.0, 2.0}; }, "reference"},
+                        Case{[](BayesOptions& o) { o.parego_rho = 1; }, "parego_rho"}}) {
+    BayesOptions o;
+    c.breaks(o);
+    const auto v = o.violation();
+    ASSERT_TRUE(v) << c.key;
+    EXPECT_EQ(v->key, c.key);
+    EXPECT_FALSE(v->value.empty());
+    EXPECT_EQ(o.validate(), v->rule);
+  }
+  EXPECT_EQ(acquisition_from_name("ehvi"), Acquisition::kEhvi);
+  EXPECT_EQ(acquisition_from_name("parego"), Acquisition::kParego);
+  EXPECT_FALSE(acquisition_from_name("qnehvi"));
+  EXPECT_EQ(bayes_initial_count(BayesOptions{}, 4), 10);
+  // The driver reports invalid input instead of running.
+  BayesOptions bad;
+  bad.batch_size = 0;
+  const ParetoResult r = bayes_front(two_objective(true), {0, 1}, bad);
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible);
+  EXPECT_NE(r.message.find("batch_size"), std::string::npos);
+  EXPECT_EQ(bayes_front(two_objective(true), {1, 1}, BayesOptions{}).status, SolveStatus::kInfeasible);
+}
+
+TEST(Bayes, BeatsRandomSamplingAtAnEqualSmallBudget) {
+  const int budget = 30;
+  for (bool convex : {true, false}) {
+    const Problem p = two_objective(convex);
+    const double exact = exact_hypervolume(convex);
+    double random = 0;
+    for (int s = 0; s < 5; ++s) random += random_hypervolume(p, budget, 200 + s) / 5;
+    for (Acquisition a : {Acquisition::kEhvi, Acquisition::kParego}) {
+      BayesOptions o = small_options(budget);
+      o.acquisition = a;
+      const ParetoResult r = bayes_front(p, {0, 1}, o);
+      ASSERT_EQ(r.status, SolveStatus::kConverged) << r.message;
+      ASSERT_EQ(r.history.size(), static_cast<std::size_t>(budget));
+      EXPECT_EQ(r.evaluations, budget);
+      const double hv = exact_box_hypervolume(p, r.history);
+      // The random sample of 30 reaches about 0.4 to 0.6 of the exact value on these problems.
+      EXPECT_GT(hv / exact, a == Acquisition::kEhvi ? 0.9 : 0.8)
+          << to_string(a) << (convex ? " convex" : " non-convex");
+      EXPECT_GT(hv, random + 0.15 * exact) << to_string(a) << " random " << random / exact;
+    }
+  }
+}
+
+TEST(Bayes, HistoryAndResultHaveTheShapeOfParetoFront) {
+  const Problem p = two_objective(false);
+  const BayesOptions o = small_options(14, 3);
+  const ParetoResult r = bayes_front(p, {0, 1}, o);
+  ASSERT_EQ(r.history.size(), 14u);
+  EXPECT_EQ(r.initial_samples, 6u);
+  const auto lhs = latin_hypercube(p, 6, o.seed);
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(r.history[i].x, lhs[i]);
+    EXPECT_EQ(r.history[i].task, -3);
+  }
+  // Rounds of 3, 3 and 2 (the budget cuts the last one).
+  const std::vector<int> tasks{0, 0, 0, 1, 1, 1, 2, 2};
+  for (std::size_t i = 0; i < tasks.size(); ++i) EXPECT_EQ(r.history[6 + i].task, tasks[i]);
+  std::set<std::vector<double>> distinct;
+  for (const auto& h : r.history) distinct.insert(h.x);
+  EXPECT_EQ(distinct.size(), r.history.size());
+  EXPECT_EQ(r.archive, archive_of(p, r.history, {0, 1}, 1e-6));
+  EXPECT_GT(r.hypervolume, 0.0);
+  EXPECT_EQ(r.hypervolume, r.hypervolume_sweep);
+  EXPECT_EQ(r.hypervolume, normalised_hypervolume(r.history, r.archive, {0, 1}, r.normalisation,
+                                                  o.reference));
+  // The normalisation spans the archive.
+  for (std::size_t i : r.archive)
+    for (int j = 0; j < 2; ++j) {
+      const double u = r.normalisation.normalise(j, r.history[i].outcome.objectives[j]);
+      EXPECT_GE(u, -1e-12);
+      EXPECT_LE(u, 1 + 1e-12);
+    }
+}
+
+TEST(Bayes, SameProposalsAtOneAndTwoThreads) {
+  // Each evaluation sleeps so that a batch's two evaluations overlap at 2 threads.
+  Problem p = two_objective(false);
+  p.constraint_count = 1;
+  const EvaluateFn inner = p.evaluate;
+  p.evaluate = [inner](std::span<const double> x) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    Outcome o = inner(x);
+    o.constraints = {x[0] - 0.8};
+    if (x[0] > 0.3 && x[0] < 0.4) o.ok = false;  // a failure region too
+    return o;
+  };
+  for (Acquisition a : {Acquisition::kEhvi, Acquisition::kParego}) {
+    BayesOptions o = small_options(18, 2);
+    o.acquisition = a;
+    o.seed = 5;
+    o.threads = 1;
+    const ParetoResult one = bayes_front(p, {0, 1}, o);
+    o.threads = 2;
+    const ParetoResult two = bayes_front(p, {0, 1}, o);
+    ASSERT_EQ(one.history.size(), 18u) << one.message;
+    expect_same_history(one, two, to_string(a));
+    // A different seed gives different proposals (the comparison above is not vacuous).
+    o.seed = 6;
+    const ParetoResult other = bayes_front(p, {0, 1}, o);
+    EXPECT_NE(other.history.back().x, one.history.back().x) << to_string(a);
+  }
+}
+
+TEST(Bayes, ResumeAfterAnInterruptionRepeatsNoEvaluation) {
+  std::atomic<long> completed{0};
+  std::atomic<long> throw_after{-1};
+  Problem p = two_objective(true);
+  const EvaluateFn inner = p.evaluate;
+  p.evaluate = [&, inner](std::span<const double> x) {
+    if (throw_after.load() >= 0 && completed.load() >= throw_after.load())
+      throw std::runtime_error("interrupted");
+    Outcome o = inner(x);
+    completed.fetch_add(1);
+    return o;
+  };
+  const BayesOptions o = small_options(20, 2);
+  MemoryCache reference_cache;
+  const ParetoResult whole = bayes_front(p, {0, 1}, o, &reference_cache);
+  ASSERT_EQ(whole.history.size(), 20u);
+  completed = 0;
+
+  MemoryCache cache;
+  throw_after = 13;  // dies inside the fifth round
+  EXPECT_THROW(bayes_front(p, {0, 1}, o, &cache), std::runtime_error);
+  EXPECT_EQ(completed.load(), 13);
+  EXPECT_EQ(cache.size(), 13u);
+  throw_after = -1;
+  const ParetoResult resumed = bayes_front(p, {0, 1}, o, &cache);
+  // Every point of the first attempt came from the cache; only the rest was evaluated.
+  EXPECT_EQ(resumed.cache_hits, 13);
+  EXPECT_EQ(resumed.evaluations, 7);
+  EXPECT_EQ(completed.load(), 20);
+  expect_same_history(whole, resumed, "resumed");
+  // A finished run repeated on its cache evaluates nothing.
+  const ParetoResult again = bayes_front(p, {0, 1}, o, &cache);
+  EXPECT_EQ(again.evaluations, 0);
+  EXPECT_EQ(completed.load(), 20);
+}
+
+TEST(Bayes, ConstrainedFrontStaysFeasible) {
+  // Non-convex front cut by x1 <= 0.6: the front ends at f1 = 0.6.
+  Problem p = two_objective(false);
+  const EvaluateFn inner = p.evaluate;
+  p.constraint_count = 1;
+  p.evaluate = [inner](std::span<const double> x) {
+    Outcome o = inner(x);
+    o.constraints = {x[0] - 0.6};
+    return o;
+  };
+  const ParetoResult r = bayes_front(p, {0, 1}, small_options(30));
+  ASSERT_NE(r.status, SolveStatus::kInfeasible) << r.message;
+  for (std::size_t i : r.archive) EXPECT_LE(r.history[i].x[0], 0.6 + 1e-6);
+  // Exact constrained hypervolume in the (0,0)-(1,1) box, front f2 = 1 - f1^2 for f1 <= 0.6: the
+  // area of {f1 in [0, 0.6], f2 in [1 - f1^2, 1.1]} plus {f1 in [0.6, 1.1], f2 in [0.64, 1.1]}.
+  const double area = (0.6 * 1.1 - (0.6 - 0.072)) + 0.5 * (1.1 - 0.64);
+  const double hv = exact_box_hypervolume(p, r.history);
+  EXPECT_GT(hv / area, 0.9);
+  int infeasible = 0;
+  for (std::size_t i = r.initial_samples; i < r.history.size(); ++i)
+    infeasible += r.history[i].x[0] > 0.6 + 1e-6;
+  EXPECT_LE(infeasible, 6) << "of " << r.history.size() - r.initial_samples << " model-based points";
+}
+
+TEST(Bayes, FailureClassifierSteersAwayFromFailedRegion) {
+  // Evaluations fail for x1 in (0.35, 0.65): a hole in the middle of the front that EHVI, blind to
+  // failures, keeps trying to fill.
+  Problem p = two_objective(true);
+  const EvaluateFn inner = p.evaluate;
+  p.evaluate = [inner](std::span<const double> x) {
+    if (x[0] > 0.35 && x[0] < 0.65) {
+      Outcome o;
+      o.ok = false;
+      o.reason = "cannot be built";
+      return o;
+    }
+    return inner(x);
+  };
+  auto failures = [&](bool model) {
+    BayesOptions o = small_options(36);
+    o.model_failures = model;
+    const ParetoResult r = bayes_front(p, {0, 1}, o);
+    int failed = 0;
+    for (std::size_t i = r.initial_samples; i < r.history.size(); ++i) failed += !r.history[i].outcome.ok;
+    return std::make_pair(failed, exact_box_hypervolume(p, r.history));
+  };
+  const auto [with, hv_with] = failures(true);
+  const auto [without, hv_without] = failures(false);
+  EXPECT_LE(with, 5) << "failed model-based points with the classifier (without: " << without << ")";
+  EXPECT_GT(without, with + 3);
+  EXPECT_GE(hv_with, hv_without - 0.01);
+}
+
+TEST(BayesOptimiser, AskTellHandsOutTheDesignThenAvoidsPendingPoints) {
+  const Problem p = two_objective(true);
+  BayesOptimiser opt(p, {0, 1}, small_options(30, 1));
+  const auto lhs = latin_hypercube(p, 6, 1);
+  // The design comes first, in order, across calls, counting pending points.
+  const auto first = opt.propose(4);
+  ASSERT_EQ(first.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(first[i], lhs[i]);
+  const auto rest = opt.propose(2, first);
+  ASSERT_EQ(rest.size(), 2u);
+  EXPECT_EQ(rest[0], lhs[4]);
+  EXPECT_EQ(rest[1], lhs[5]);
+  for (const auto& x : lhs) opt.tell(x, p.evaluate(x));
+  // Model-based: three asked with one pending differ from it and from each other.
+  const std::vector<std::vector<double>> pending{{0.2, 0.0}};
+  const auto next = opt.propose(3, pending);
+  ASSERT_EQ(next.size(), 3u);
+  std::set<std::vector<double>> seen(lhs.begin(), lhs.end());
+  seen.insert(pending[0]);
+  for (const auto& x : next) EXPECT_TRUE(seen.insert(x).second);
+  // Asking again with the same state gives the same points (the fit is reused, not redone).
+  EXPECT_EQ(opt.propose(3, pending), next);
+  EXPECT_EQ(opt.model_info().objective_models.size(), 2u);
+  EXPECT_EQ(opt.observations(), 6u);
+  EXPECT_THROW(BayesOptimiser(p, {0, 0}, BayesOptions{}), std::invalid_argument);
+}
