@@ -26,6 +26,10 @@ constexpr double kMinSeparation = 1e-5;   ///< closest a proposal may come to a 
 constexpr int kFrontPerturbed = 20;       ///< front points whose neighbourhood seeds the pool
 constexpr int kPerturbations = 10;        ///< candidates drawn around each of them
 constexpr double kPerturbationSd = 0.03;  ///< their spread (unit cube)
+/// Shortest length scale of the failure classifier (unit cube). Least-squares classification fits
+/// the +-1 step with ever shorter length scales, and then reverts to the prior between failed points
+/// a few length scales apart; a floor keeps the failed region contiguous.
+constexpr double kClassifierLengthMin = 0.1;
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 
 std::string number(double v) {
@@ -75,21 +79,24 @@ bool usable(const Outcome& o, const Problem& p) {
   return true;
 }
 
-/// Normalisation for EHVI: ideal and nadir of the non-dominated set of `points`; a degenerate range
-/// falls back to the range of `all`, then to 1.
-Normalisation front_normalisation(const std::vector<Point2>& points, const std::vector<Point2>& all) {
+/// Normalisation for EHVI, which fixes its reference point (`reference` in these units): ideal =
+/// best feasible value of each objective; nadir = the front's worst value moved `spread` of the way
+/// to the worst feasible value seen (see BayesOptions::reference_spread). A zero range becomes 1
+/// (times the ideal's magnitude when above 1).
+Normalisation ehvi_normalisation(const std::vector<Point2>& points, double spread) {
   Normalisation n;
   const auto front = non_dominated(points);
   for (int j = 0; j < 2; ++j) {
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const auto& p : points) lo = std::min(lo, p[j]);
+    double lo = std::numeric_limits<double>::infinity(), worst = -lo, hi = -lo;
+    for (const auto& p : points) {
+      lo = std::min(lo, p[j]);
+      worst = std::max(worst, p[j]);
+    }
     for (std::size_t i : front) hi = std::max(hi, points[i][j]);
+    hi += spread * (worst - hi);
     const double scale = std::max(1.0, std::abs(lo));
-    if (!(hi - lo > 1e-12 * scale))
-      for (const auto& p : all) hi = std::max(hi, p[j]);
-    if (!(hi - lo > 1e-12 * scale)) hi = lo + scale;
     n.ideal[j] = lo;
-    n.nadir[j] = hi;
+    n.nadir[j] = hi - lo > 1e-12 * scale ? hi : lo + scale;
   }
   return n;
 }
@@ -255,6 +262,8 @@ std::optional<OptionViolation> BayesOptions::violation() const {
     return broken("noise_floor", noise_floor, "noise_floor in (0, 1)");
   if (!(parego_rho >= 0 && parego_rho < 1))
     return broken("parego_rho", parego_rho, "parego_rho in [0, 1)");
+  if (!(reference_spread >= 0 && reference_spread <= 1))
+    return broken("reference_spread", reference_spread, "reference_spread in [0, 1]");
   if (!(constraint_tol >= 0)) return broken("constraint_tol", constraint_tol, "constraint_tol >= 0");
   if (!(reference[0] > 1 && reference[1] > 1))
     return broken("reference", std::min(reference[0], reference[1]), "reference point > (1, 1)");
@@ -334,6 +343,7 @@ void BayesOptimiser::fit_models(Models& m) {
     const Eigen::MatrixXd* x;
     GpHyperparameters* warm;
     double noise_floor;
+    double length_min = GpFitOptions{}.length_min;
   };
   const bool ehvi = options_.acquisition == Acquisition::kEhvi;
   const std::size_t nc = problem_.constraint_count;
@@ -362,7 +372,8 @@ void BayesOptimiser::fit_models(Models& m) {
     for (std::size_t i : m.ok) y(i) = 1;
     if (!warm_classifier_) warm_classifier_ = GpHyperparameters{};
     // Labels are a step, not a smooth function: a larger noise floor keeps the fit well posed.
-    jobs.push_back({y, &x_all, &*warm_classifier_, std::max(options_.noise_floor, 1e-4)});
+    jobs.push_back({y, &x_all, &*warm_classifier_, std::max(options_.noise_floor, 1e-4),
+                    kClassifierLengthMin});
   }
   std::vector<GaussianProcess> fitted(jobs.size(), GaussianProcess(lower, upper));
   const int threads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
@@ -374,6 +385,7 @@ void BayesOptimiser::fit_models(Models& m) {
       GpFitOptions fo;
       fo.starts = options_.gp_starts;
       fo.noise_floor = jobs[j].noise_floor;
+      fo.length_min = jobs[j].length_min;
       fo.seed = core::Rng(options_.seed, 0x66697400ull + n * 64 + static_cast<std::uint64_t>(j)).next();
       const GpHyperparameters* warm = jobs[j].warm->length.size() == d ? jobs[j].warm : nullptr;
       fitted[j].fit(*jobs[j].x, jobs[j].y, fo, warm);
@@ -398,6 +410,7 @@ void BayesOptimiser::fit_models(Models& m) {
   info_.classifier = classify;
   for (const auto& g : m.objective) info_.objective_models.push_back(g.hyperparameters());
   for (const auto& g : m.constraint) info_.constraint_models.push_back(g.hyperparameters());
+  if (m.classifier) info_.classifier_model = m.classifier->hyperparameters();
 }
 
 std::vector<std::vector<double>> BayesOptimiser::propose(
@@ -497,7 +510,7 @@ std::vector<double> BayesOptimiser::propose_one(const Models& base,
     if (feasible_points.empty()) {
       acq.feasibility_only = true;
     } else {
-      acq.norm = front_normalisation(feasible_points, base.f_ok);
+      acq.norm = ehvi_normalisation(feasible_points, options_.reference_spread);
       std::vector<Point2> u;
       for (const auto& p : feasible_points) u.push_back(acq.norm.normalise(p));
       acq.ehvi.emplace(u, options_.reference);
@@ -691,7 +704,7 @@ ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> obj,
       state.front_size = live.size();
       state.normalised = live.size() >= 2;
       if (state.normalised) {
-        const Normalisation n = front_normalisation(live, live);
+        const Normalisation n = range_normalisation(live);  // as the final one: the front's extremes
         std::vector<Point2> u;
         for (const auto& p : live) u.push_back(n.normalise(p));
         state.hypervolume = hypervolume_2d(u, options.reference);

@@ -5,7 +5,7 @@
 /// GP on a randomly weighted augmented Tchebycheff scalarisation), one GP per constraint and, once
 /// an evaluation has failed, a failure classifier; it then maximises an acquisition over the box:
 ///   ehvi    exact expected hypervolume improvement of the two objectives (normalised by the
-///           feasible points seen, reference point `reference`), see Ehvi2d;
+///           feasible points seen, see reference_spread; reference point `reference`), see Ehvi2d;
 ///   parego  expected improvement of the scalarisation (Knowles 2006), a new weight per proposal;
 /// multiplied by the probability that every constraint holds (independent constraint GPs, as in
 /// Gardner et al. 2014 and Gelbart et al. 2014) and by the probability that the evaluation succeeds.
@@ -79,6 +79,14 @@ struct BayesOptions {
   double constraint_tol = 1e-6;
   /// Hypervolume reference point in normalised objectives (EHVI and the reported figure).
   Point2 reference{1.1, 1.1};
+  /// Where EHVI's normalisation puts the nadir, hence its reference point: the front's worst value
+  /// of each objective moved this fraction of the way to the worst feasible value seen. 1 (the
+  /// box of every feasible point) is robust; 0 (the front's own box, as BoTorch infers one) lets
+  /// the search stall when a few points at one end dominate all others: nothing outside their tiny
+  /// box improves (ZDT3 at 2 variables: 0.18 of the exact hypervolume after 50 evaluations, against
+  /// 0.94 with 1). Values in between weight the middle of the front more than its ends (DTLZ2 at 4
+  /// variables after 50: 0.95 with 0, 0.90 with 1), but 0.5 already stalls ZDT3 at 0.87.
+  double reference_spread = 1;
   /// Threads for evaluations and model work; 0: OpenMP default. Results do not depend on it.
   int threads = 0;
   /// Seed of the initial design, the candidate pools, the hyperparameter starts and the weights.
@@ -99,6 +107,7 @@ struct BayesModelInfo {
   bool classifier = false;           ///< a failure classifier was used
   std::vector<GpHyperparameters> objective_models;   ///< per objective (ehvi) or the scalarised GP
   std::vector<GpHyperparameters> constraint_models;  ///< per constraint
+  std::optional<GpHyperparameters> classifier_model;  ///< the failure classifier's, when used
   double best_acquisition = 0;       ///< acquisition value at the last proposal
 };
 

@@ -113,10 +113,11 @@ TEST(Bayes, BeatsRandomSamplingAtAnEqualSmallBudget) {
       ASSERT_EQ(r.history.size(), static_cast<std::size_t>(budget));
       EXPECT_EQ(r.evaluations, budget);
       const double hv = exact_box_hypervolume(p, r.history);
-      // The random sample of 30 reaches about 0.4 to 0.6 of the exact value on these problems.
-      EXPECT_GT(hv / exact, a == Acquisition::kEhvi ? 0.9 : 0.8)
+      // 30 random points reach about 0.3 (non-convex) to 0.5 (convex) of the exact value. ParEGO's
+      // one random weight per point fills a front more slowly than EHVI.
+      EXPECT_GT(hv / exact, a == Acquisition::kEhvi ? 0.9 : 0.6)
           << to_string(a) << (convex ? " convex" : " non-convex");
-      EXPECT_GT(hv, random + 0.15 * exact) << to_string(a) << " random " << random / exact;
+      EXPECT_GT(hv, random + 0.2 * exact) << to_string(a) << " random " << random / exact;
     }
   }
 }
