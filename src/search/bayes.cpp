@@ -124,9 +124,9 @@ struct Acquirer {
   const std::vector<double>* upper = nullptr;
   Acquisition kind = Acquisition::kEhvi;
   bool feasibility_only = false;  ///< no feasible point yet: maximise the probability of one
-  std::vector<const GaussianProcess*> objectives;  ///< ehvi: two; parego: the scalarised model
-  std::vector<const GaussianProcess*> constraints;
-  const GaussianProcess* classifier = nullptr;
+  std::vector<const Surrogate*> objectives;  ///< ehvi: two; parego: the scalarised model
+  std::vector<const Surrogate*> constraints;
+  const Surrogate* classifier = nullptr;
   std::optional<Ehvi2d> ehvi;
   Normalisation norm;
   double best = 0;  ///< parego: EI level (best feasible scalarised value)
@@ -180,7 +180,7 @@ struct Acquirer {
       if (want)
         for (std::size_t c = 0; c < d; ++c) g[c] += (a * dm[c] + b * dsd[c]) / ei;
     }
-    auto probability = [&](const GaussianProcess& model, bool failure) {
+    auto probability = [&](const Surrogate& model, bool failure) {
       const Prediction p = model.predict(x, dms, dvs);
       std::vector<double> dsd;
       const double sd = sd_of(p, dsd);
@@ -195,7 +195,7 @@ struct Acquirer {
         for (std::size_t c = 0; c < d; ++c) g[c] += (a * dm[c] + b * dsd[c]) / pr;
       return true;
     };
-    for (const GaussianProcess* m : constraints)
+    for (const Surrogate* m : constraints)
       if (!probability(*m, false)) return kNegInf;
     if (classifier && !probability(*classifier, true)) return kNegInf;
     if (want)

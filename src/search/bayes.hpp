@@ -38,6 +38,7 @@
 
 namespace fgs::search {
 
+/// Acquisition function of the model-based proposals (see above).
 enum class Acquisition { kEhvi, kParego };
 /// "ehvi" or "parego".
 std::optional<Acquisition> acquisition_from_name(std::string_view name);
@@ -50,6 +51,7 @@ struct OptionViolation {
   std::string rule;
 };
 
+/// Settings of the method; every default is usable as is. Keys of violation() are the member names.
 struct BayesOptions {
   /// Latin-hypercube points evaluated first (they count towards the budget). -1: 2 (variables + 1).
   int initial_samples = -1;
@@ -140,7 +142,9 @@ class BayesOptimiser {
   std::vector<std::vector<double>> propose(int k, const std::vector<std::vector<double>>& pending = {});
   /// Points told so far.
   std::size_t observations() const { return xs_.size(); }
+  /// Diagnostics of the last model fit and proposal.
   const BayesModelInfo& model_info() const { return info_; }
+  /// The options it runs with.
   const BayesOptions& options() const { return options_; }
 
  private:

@@ -27,6 +27,7 @@ namespace fgs::search {
 
 /// Fit settings of the co-kriging model.
 struct CoKrigingOptions {
+  /// Defaults: see `delta`.
   CoKrigingOptions();
   GpFitOptions low;        ///< the low-fidelity GP's fit
   /// Bounds and starts of the joint fit of rho and delta's hyperparameters (outputs standardised by
@@ -43,6 +44,7 @@ struct CoKrigingOptions {
   std::string validate() const;
 };
 
+/// The two-fidelity model described above.
 class CoKriging : public Surrogate {
  public:
   /// A model on the box [lower, upper] (as GaussianProcess).
@@ -52,6 +54,7 @@ class CoKriging : public Surrogate {
   void fit(const Eigen::MatrixXd& x_lo, const Eigen::VectorXd& y_lo, const Eigen::MatrixXd& x_hi,
            const Eigen::VectorXd& y_hi, const CoKrigingOptions& options = {});
 
+  /// Number of variables.
   std::size_t dimension() const override { return low_.dimension(); }
   /// High-fidelity posterior (see Surrogate::predict), raw units.
   Prediction predict(std::span<const double> x, std::span<double> dmean = {},

@@ -94,6 +94,7 @@ class GaussianProcess : public Surrogate {
   /// scaling (Kriging believer fantasies). x_extra: m x d raw units.
   GaussianProcess conditioned(const Eigen::MatrixXd& x_extra, const Eigen::VectorXd& y_extra) const;
 
+  /// Number of variables.
   std::size_t dimension() const override { return lower_.size(); }
   /// Posterior of the latent function in raw output units (see Surrogate::predict). With no data,
   /// the prior: mean = shift, variance = s2 scale^2.
@@ -104,6 +105,7 @@ class GaussianProcess : public Surrogate {
   /// GpHyperparameters::to_log); `grad` (empty or size d + 2) receives its gradient.
   double log_marginal_likelihood(std::span<const double> log_theta, std::span<double> grad = {}) const;
 
+  /// Current hyperparameters and output scaling.
   const GpHyperparameters& hyperparameters() const { return hyper_; }
   const OutputScaling& scaling() const { return scaling_; }
   /// Log marginal likelihood of the standardised data at the current hyperparameters.

@@ -297,3 +297,22 @@ TEST(BayesOptimiser, AskTellHandsOutTheDesignThenAvoidsPendingPoints) {
   EXPECT_EQ(opt.observations(), 6u);
   EXPECT_THROW(BayesOptimiser(p, {0, 0}, BayesOptions{}), std::invalid_argument);
 }
+
+TEST(BayesOptimiser, KrigingBelieverBatchSpreadsItsPoints) {
+  // Without the fantasies every point of a batch would sit at the same acquisition optimum (kept
+  // apart only by the 1e-5 minimum separation).
+  for (Acquisition a : {Acquisition::kEhvi, Acquisition::kParego}) {
+    const Problem p = two_objective(false);
+    BayesOptions o = small_options(40, 4);
+    o.acquisition = a;
+    BayesOptimiser opt(p, {0, 1}, o);
+    for (const auto& x : opt.propose(opt.initial_count())) opt.tell(x, p.evaluate(x));
+    const auto batch = opt.propose(4);
+    ASSERT_EQ(batch.size(), 4u);
+    for (std::size_t i = 0; i < batch.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j) {
+        const double d = std::hypot(batch[i][0] - batch[j][0], batch[i][1] - batch[j][1]);
+        EXPECT_GT(d, 0.02) << to_string(a) << " points " << i << " and " << j;
+      }
+  }
+}
