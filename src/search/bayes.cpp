@@ -15,6 +15,7 @@
 
 #include "core/rng.hpp"
 #include "search/acquisition.hpp"
+#include "search/cokriging.hpp"
 #include "search/evaluator.hpp"
 
 namespace fgs::search {
@@ -287,6 +288,7 @@ struct BayesOptimiser::Models {
   std::vector<Point2> f_ok;       ///< their two objectives (raw)
   std::vector<char> feasible_ok;  ///< and whether each meets the constraints
   std::vector<GaussianProcess> objective;   ///< ehvi: one per objective
+  std::vector<CoKriging> objective_mf;      ///< ehvi with low-fidelity data: instead of objective
   std::vector<GaussianProcess> constraint;  ///< one per constraint
   std::optional<GaussianProcess> classifier;
 };
@@ -310,6 +312,14 @@ void BayesOptimiser::tell(std::span<const double> x, const Outcome& outcome) {
     throw std::invalid_argument("BayesOptimiser::tell: point of the wrong size");
   xs_.emplace_back(x.begin(), x.end());
   outcomes_.push_back(outcome);
+}
+
+void BayesOptimiser::tell_low_fidelity(std::span<const double> x, const Outcome& outcome) {
+  if (x.size() != problem_.variables.size())
+    throw std::invalid_argument("BayesOptimiser::tell_low_fidelity: point of the wrong size");
+  xs_low_.emplace_back(x.begin(), x.end());
+  outcomes_low_.push_back(outcome);
+  fitted_.reset();  // the models change even though no target-fidelity point was told
 }
 
 void BayesOptimiser::fit_models(Models& m) {
@@ -347,11 +357,15 @@ void BayesOptimiser::fit_models(Models& m) {
   };
   const bool ehvi = options_.acquisition == Acquisition::kEhvi;
   const std::size_t nc = problem_.constraint_count;
+  std::vector<std::size_t> low_ok;
+  for (std::size_t i = 0; i < xs_low_.size(); ++i)
+    if (usable(outcomes_low_[i], problem_)) low_ok.push_back(i);
+  const bool multi_fidelity = ehvi && low_ok.size() >= 2 && n_ok >= 2;
   warm_objective_.resize(2);
   warm_constraint_.resize(nc);
   std::vector<Job> jobs;
   if (n_ok > 0) {
-    if (ehvi)
+    if (ehvi && !multi_fidelity)
       for (int j = 0; j < 2; ++j) {
         Eigen::VectorXd y(static_cast<Eigen::Index>(n_ok));
         for (std::size_t i = 0; i < n_ok; ++i) y(i) = m.f_ok[i][j];
@@ -397,18 +411,42 @@ void BayesOptimiser::fit_models(Models& m) {
   if (error) std::rethrow_exception(error);
   std::size_t next = 0;
   if (n_ok > 0) {
-    if (ehvi)
+    if (ehvi && !multi_fidelity)
       for (int j = 0; j < 2; ++j) m.objective.push_back(std::move(fitted[next++]));
     for (std::size_t c = 0; c < nc; ++c) m.constraint.push_back(std::move(fitted[next++]));
   }
   if (classify) m.classifier = std::move(fitted[next++]);
   for (std::size_t j = 0; j < jobs.size(); ++j) *jobs[j].warm = fitted[j].hyperparameters();
+  if (multi_fidelity) {
+    Eigen::MatrixXd x_low(static_cast<Eigen::Index>(low_ok.size()), static_cast<Eigen::Index>(d));
+    for (std::size_t i = 0; i < low_ok.size(); ++i)
+      for (std::size_t k = 0; k < d; ++k) x_low(i, k) = xs_low_[low_ok[i]][k];
+    for (int j = 0; j < 2; ++j) {
+      Eigen::VectorXd y_low(static_cast<Eigen::Index>(low_ok.size())), y(static_cast<Eigen::Index>(n_ok));
+      for (std::size_t i = 0; i < low_ok.size(); ++i)
+        y_low(i) = outcomes_low_[low_ok[i]].objectives[objectives_[j]];
+      for (std::size_t i = 0; i < n_ok; ++i) y(i) = m.f_ok[i][j];
+      CoKrigingOptions co;
+      co.low.starts = std::max(options_.gp_starts, 2);
+      co.low.noise_floor = co.delta.noise_floor = options_.noise_floor;
+      co.low.seed = core::Rng(options_.seed, 0x6c6f7700ull + n * 64 + j).next();
+      co.delta.seed = core::Rng(options_.seed, 0x64656c00ull + n * 64 + j).next();
+      CoKriging model(lower, upper);
+      model.fit(x_low, y_low, x_ok, y, co);
+      m.objective_mf.push_back(std::move(model));
+    }
+  }
 
   info_ = BayesModelInfo{};
   info_.observations = n;
   info_.failed = n - n_ok;
   info_.classifier = classify;
+  info_.low_fidelity = multi_fidelity ? low_ok.size() : 0;
   for (const auto& g : m.objective) info_.objective_models.push_back(g.hyperparameters());
+  for (const auto& c : m.objective_mf) {
+    info_.objective_models.push_back(c.delta().hyperparameters());
+    info_.rho.push_back(c.rho());
+  }
   for (const auto& g : m.constraint) info_.constraint_models.push_back(g.hyperparameters());
   if (m.classifier) info_.classifier_model = m.classifier->hyperparameters();
 }
@@ -461,14 +499,19 @@ std::vector<double> BayesOptimiser::propose_one(const Models& base,
     for (std::size_t k = 0; k < d; ++k) xp(i, k) = pending[i][k];
 
   // Kriging believer: each model conditioned on the pending points at its own posterior mean.
-  auto believe = [&](const GaussianProcess& g) {
+  auto believe = [&](const auto& g) {
     if (m == 0) return g;
     Eigen::VectorXd y(m);
     for (Eigen::Index i = 0; i < m; ++i) y(i) = g.predict(pending[i]).mean;
     return g.conditioned(xp, y);
   };
-  std::vector<GaussianProcess> objective, constraint;
-  for (const auto& g : base.objective) objective.push_back(believe(g));
+  std::vector<GaussianProcess> objective_gp, constraint;
+  std::vector<CoKriging> objective_mf;
+  for (const auto& g : base.objective) objective_gp.push_back(believe(g));
+  for (const auto& g : base.objective_mf) objective_mf.push_back(believe(g));
+  std::vector<const Surrogate*> objective;
+  for (const auto& g : objective_gp) objective.push_back(&g);
+  for (const auto& g : objective_mf) objective.push_back(&g);
   for (const auto& g : base.constraint) constraint.push_back(believe(g));
   std::optional<GaussianProcess> classifier;
   if (base.classifier) classifier = believe(*base.classifier);
@@ -502,11 +545,11 @@ std::vector<double> BayesOptimiser::propose_one(const Models& base,
   } else if (options_.acquisition == Acquisition::kEhvi) {
     for (Eigen::Index i = 0; i < m; ++i)
       if (pending_feasible[i]) {
-        feasible_points.push_back({objective[0].predict(pending[i]).mean,
-                                   objective[1].predict(pending[i]).mean});
+        feasible_points.push_back({objective[0]->predict(pending[i]).mean,
+                                   objective[1]->predict(pending[i]).mean});
         feasible_x.push_back(pending[i]);
       }
-    acq.objectives = {&objective[0], &objective[1]};
+    acq.objectives = objective;
     if (feasible_points.empty()) {
       acq.feasibility_only = true;
     } else {

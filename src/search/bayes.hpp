@@ -105,9 +105,12 @@ int bayes_initial_count(const BayesOptions& options, std::size_t variables);
 /// Diagnostics of the models behind the last model-based proposal.
 struct BayesModelInfo {
   std::size_t observations = 0;      ///< told points (failed ones included)
+  std::size_t low_fidelity = 0;      ///< usable low-fidelity points the models used
   std::size_t failed = 0;            ///< of them, failed evaluations
   bool classifier = false;           ///< a failure classifier was used
   std::vector<GpHyperparameters> objective_models;   ///< per objective (ehvi) or the scalarised GP
+                                                     ///< (co-kriging: the discrepancy's)
+  std::vector<double> rho;           ///< per objective, when co-kriging was used (else empty)
   std::vector<GpHyperparameters> constraint_models;  ///< per constraint
   std::optional<GpHyperparameters> classifier_model;  ///< the failure classifier's, when used
   double best_acquisition = 0;       ///< acquisition value at the last proposal
@@ -134,14 +137,23 @@ class BayesOptimiser {
   int initial_count() const { return static_cast<int>(design_.size()); }
   /// Record one finished evaluation at x (any order; failed ones included).
   void tell(std::span<const double> x, const Outcome& outcome);
+  /// Record a cheaper, correlated evaluation of the same objectives at x (e.g. a shorter horizon
+  /// or a simpler stimulus). Once at least 2 usable low-fidelity and 2 usable target-fidelity
+  /// points are known, EHVI's two objective models become CoKriging models (low-fidelity GP on
+  /// these points; rho and the discrepancy on the told ones). Constraints, the failure
+  /// classifier, the front, the normalisation and everything reported use told (target-fidelity)
+  /// points only, and proposals are for the target fidelity; ParEGO ignores these points. The
+  /// caller decides which points to evaluate cheaply (e.g. a larger Latin hypercube first).
+  void tell_low_fidelity(std::span<const double> x, const Outcome& outcome);
   /// Up to k points to evaluate next (raw units), given the points being evaluated now. While the
   /// initial design is not handed out (told + pending below its size) its next points come first;
   /// the rest are model-based, chosen one at a time with the earlier ones of this call treated as
   /// pending. Never returns a point already told or pending; may return fewer than k only when
   /// every candidate coincides with one.
   std::vector<std::vector<double>> propose(int k, const std::vector<std::vector<double>>& pending = {});
-  /// Points told so far.
+  /// Points told so far (target fidelity; low-fidelity ones apart).
   std::size_t observations() const { return xs_.size(); }
+  std::size_t low_fidelity_observations() const { return xs_low_.size(); }
   /// Diagnostics of the last model fit and proposal.
   const BayesModelInfo& model_info() const { return info_; }
   /// The options it runs with.
@@ -159,6 +171,8 @@ class BayesOptimiser {
   std::vector<std::vector<double>> design_;    ///< the initial Latin hypercube
   std::vector<std::vector<double>> xs_;        ///< told points
   std::vector<Outcome> outcomes_;
+  std::vector<std::vector<double>> xs_low_;    ///< low-fidelity points
+  std::vector<Outcome> outcomes_low_;
   std::vector<GpHyperparameters> warm_objective_, warm_constraint_;
   std::optional<GpHyperparameters> warm_classifier_, warm_scalar_;
   std::shared_ptr<const Models> fitted_;  ///< models of the last fit (refitted after a tell)

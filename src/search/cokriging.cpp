@@ -179,6 +179,22 @@ void CoKriging::fit(const Eigen::MatrixXd& x_lo, const Eigen::VectorXd& y_lo,
                   OutputScaling{mean * scale_, scale_});
 }
 
+CoKriging CoKriging::conditioned(const Eigen::MatrixXd& x_extra,
+                                 const Eigen::VectorXd& y_extra) const {
+  const std::size_t d = dimension();
+  if (static_cast<std::size_t>(x_extra.cols()) != d || x_extra.rows() != y_extra.size())
+    throw std::invalid_argument("CoKriging: extra data of mismatched sizes");
+  Eigen::VectorXd residual(y_extra.size());
+  for (Eigen::Index i = 0; i < x_extra.rows(); ++i) {
+    std::vector<double> x(d);
+    for (std::size_t k = 0; k < d; ++k) x[k] = x_extra(i, k);
+    residual(i) = y_extra(i) - rho_ * low_.predict(x).mean;
+  }
+  CoKriging c = *this;
+  c.delta_ = delta_.conditioned(x_extra, residual);
+  return c;
+}
+
 Prediction CoKriging::predict(std::span<const double> x, std::span<double> dmean,
                               std::span<double> dvariance) const {
   const std::size_t d = dimension();

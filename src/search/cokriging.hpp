@@ -56,6 +56,9 @@ class CoKriging : public Surrogate {
 
   /// Number of variables.
   std::size_t dimension() const override { return low_.dimension(); }
+  /// A copy whose discrepancy is also conditioned on high-fidelity values y_extra at x_extra
+  /// (m x d raw units), same rho and hyperparameters (Kriging believer fantasies).
+  CoKriging conditioned(const Eigen::MatrixXd& x_extra, const Eigen::VectorXd& y_extra) const;
   /// High-fidelity posterior (see Surrogate::predict), raw units.
   Prediction predict(std::span<const double> x, std::span<double> dmean = {},
                      std::span<double> dvariance = {}) const override;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <set>
 #include <stdexcept>
@@ -315,4 +316,52 @@ TEST(BayesOptimiser, KrigingBelieverBatchSpreadsItsPoints) {
         EXPECT_GT(d, 0.02) << to_string(a) << " points " << i << " and " << j;
       }
   }
+}
+
+TEST(BayesOptimiser, LowFidelityPointsSpeedUpTheSearch) {
+  // Target: ZDT3 with 2 variables (a front in five pieces: f2 oscillates in x1, which a GP learns
+  // only from many points). Low fidelity: a biased, rescaled f2 (the same f1) at 60 Latin-hypercube
+  // points; rho = 1 / 0.7 and a discrepancy linear in x1.
+  Problem hi;
+  hi.variables = {{"x1", 0, 1}, {"x2", 0, 1}};
+  hi.objective_count = 2;
+  hi.evaluate = [](std::span<const double> x) {
+    const double g = 1 + 9 * x[1], r = x[0] / g;
+    Outcome o;
+    o.objectives = {x[0], g * (1 - std::sqrt(r) - r * std::sin(10 * M_PI * x[0]))};
+    return o;
+  };
+  auto low = [&](const std::vector<double>& x) {
+    Outcome o = hi.evaluate(x);
+    o.objectives[1] = 0.7 * o.objectives[1] + 0.5 * x[0] + 0.2;
+    return o;
+  };
+  const int budget = 14;
+  auto run = [&](bool with_low) {
+    BayesOptimiser opt(hi, {0, 1}, small_options(budget));
+    if (with_low)
+      for (const auto& x : latin_hypercube(hi, 60, 77)) opt.tell_low_fidelity(x, low(x));
+    std::vector<Record> history;
+    while (static_cast<int>(history.size()) < budget) {
+      for (const auto& x : opt.propose(1)) {
+        Record r;
+        r.x = x;
+        r.outcome = hi.evaluate(x);
+        opt.tell(x, r.outcome);
+        history.push_back(r);
+      }
+    }
+    std::vector<Point2> u;  // normalised to the box below
+    for (const auto& r : history) u.push_back({r.outcome.objectives[0], (r.outcome.objectives[1] + 1) / 2});
+    return std::make_pair(hypervolume_2d(u, {1.1, 1.1}), opt.model_info());
+  };
+  const auto [hv_single, info_single] = run(false);
+  const auto [hv_multi, info_multi] = run(true);
+  EXPECT_TRUE(info_single.rho.empty());
+  ASSERT_EQ(info_multi.rho.size(), 2u);
+  EXPECT_EQ(info_multi.low_fidelity, 60u);
+  EXPECT_NEAR(info_multi.rho[1], 1 / 0.7, 0.15);
+  // Hypervolumes in the box (0, -1) to (1, 1) (ZDT3's front reaches f2 = -0.773), reference
+  // (1.1, 1.1); the true front's is 0.721 (with low fidelity: 0.70, without: 0.51 when written).
+  EXPECT_GT(hv_multi, hv_single + 0.05) << "with low fidelity " << hv_multi << ", without " << hv_single;
 }
