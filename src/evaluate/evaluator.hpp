@@ -35,6 +35,10 @@ struct Fidelity {
   int horizon_days = 150;        ///< days simulated (0: day-0 stress only)
   double fe_element_mm = 0.5;    ///< FE element edge [mm]; an integer multiple of lattice_mm
   double lattice_mm = 0.1;       ///< ABM lattice spacing [mm]
+  /// Element edge of the day-0 stress analysis [mm] (0: fe_element_mm). The stress percentiles
+  /// converge with the mesh only from about 0.5 mm (results/paper/README.md), while the day loop's
+  /// stimulus is affordable at 1 mm; one elastic solve at 0.5 mm costs seconds.
+  double stress_element_mm = 0.0;
   int fe_update_every_days = 3;  ///< FE re-solved every N days ...
   int first_fe_update_day = 6;   ///< ... from this day on; stimulus held in between
   std::uint64_t seed = 1;        ///< ABM random seed
@@ -42,9 +46,12 @@ struct Fidelity {
 
   static constexpr int kMaxHorizonDays = 2000;
   /// The first rule broken (the one owner of these ranges): horizon in [0, kMaxHorizonDays],
-  /// lattice_mm > 0, fe_element_mm >= lattice_mm, FE updates every >= 1 day from day >= 1. That the
+  /// lattice_mm > 0, fe_element_mm >= lattice_mm, stress_element_mm 0 or >= lattice_mm, FE updates
+  /// every >= 1 day from day >= 1. That the
   /// element tiles a defect's lattice is defect::element_factor's rule.
   core::Violation validate() const;
+  /// The element edge of the day-0 stress analysis [mm].
+  double stress_mm() const { return stress_element_mm > 0 ? stress_element_mm : fe_element_mm; }
 };
 
 /// "poroelastic" or "elastic" (the names study files and the command line use).

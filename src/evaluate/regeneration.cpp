@@ -120,6 +120,8 @@ core::Violation Fidelity::validate() const {
     return bad("horizon_days", horizon_days, "must be in [0, " + std::to_string(kMaxHorizonDays) + "]");
   if (!(lattice_mm > 0)) return bad("lattice_mm", lattice_mm, "must be > 0");
   if (!(fe_element_mm >= lattice_mm)) return bad("fe_element_mm", fe_element_mm, "must be >= lattice_mm");
+  if (!(stress_element_mm == 0 || stress_element_mm >= lattice_mm))
+    return bad("stress_element_mm", stress_element_mm, "must be 0 (fe_element_mm) or >= lattice_mm");
   if (fe_update_every_days < 1) return bad("fe_update_every_days", fe_update_every_days, "must be >= 1");
   if (first_fe_update_day < 1) return bad("first_fe_update_day", first_fe_update_day, "must be >= 1");
   return {};
@@ -152,6 +154,10 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     throw core::InputError("evaluation options", "fe_element_mm", core::format_number(fid.fe_element_mm),
                            element.rule);
   const int k = element.sites;
+  const defect::ElementFactor stress_element = defect::element_factor(model.spec, fid.stress_mm());
+  if (stress_element.sites == 0)
+    throw core::InputError("evaluation options", "stress_element_mm", core::format_number(fid.stress_mm()),
+                           stress_element.rule);
 
   RegenerationRun run;
   Evaluation& ev = run.evaluation;
@@ -165,9 +171,15 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   auto t0 = Clock::now();
   const auto props0 = day0_properties(model, k);
   const StressAnalysis day0 = analyse_stress(model, props0, k, opt.elastic);
-  ev.peak_von_mises_MPa = day0.report.max_MPa;
-  ev.p99_von_mises_MPa = day0.report.p99_MPa;
-  ev.p999_von_mises_MPa = day0.report.p999_MPa;
+  // The reported stress on its own, finer mesh when asked (the day loop keeps the FE grid's).
+  const auto stress = stress_element.sites == k
+                          ? day0.report
+                          : analyse_stress(model, day0_properties(model, stress_element.sites),
+                                           stress_element.sites, opt.elastic)
+                                .report;
+  ev.peak_von_mises_MPa = stress.max_MPa;
+  ev.p99_von_mises_MPa = stress.p99_MPa;
+  ev.p999_von_mises_MPa = stress.p999_MPa;
   run.fe_s += since(t0);
 
   // The cells.
@@ -198,8 +210,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       if (d == day) run.snapshots.push_back(snapshot(model, cells, day));
   };
   record(0);
-  run.days[0].peak_von_mises_MPa = day0.report.max_MPa;
-  run.days[0].p99_von_mises_MPa = day0.report.p99_MPa;
+  run.days[0].peak_von_mises_MPa = stress.max_MPa;
+  run.days[0].p99_von_mises_MPa = stress.p99_MPa;
   keep_snapshot(0);
 
   std::vector<float> stimulus;  // per element; empty until the first FE update

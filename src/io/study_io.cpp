@@ -37,6 +37,7 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
   fd.horizon_days = static_cast<int>(t.integer("horizon_days", any_int));
   fd.fe_element_mm = t.number_or("fe_element_mm", fd.fe_element_mm);
   fd.lattice_mm = t.number_or("lattice_mm", fd.lattice_mm);
+  fd.stress_element_mm = t.number_or("stress_element_mm", fd.stress_element_mm);
   fd.fe_update_every_days =
       static_cast<int>(t.integer_or("fe_update_every_days", fd.fe_update_every_days, any_int));
   fd.first_fe_update_day =
@@ -48,6 +49,8 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
     t.fail("lattice_mm", format_number(fd.lattice_mm), rule);
   if (auto e = defect::element_factor(defect, fd.fe_element_mm); e.sites == 0)
     t.fail("fe_element_mm", format_number(fd.fe_element_mm), e.rule);
+  if (auto e = defect::element_factor(defect, fd.stress_mm()); e.sites == 0)
+    t.fail("stress_element_mm", format_number(fd.stress_element_mm), e.rule);
   if (t.has("seeds")) {
     f.seeds.clear();
     for (double s : t.numbers("seeds", 1, 64, {0, 9.0e15})) {
@@ -160,9 +163,11 @@ study::Study parse_study(const std::string& text, const std::string& name, const
   s.pareto = study::default_pareto_options(s.variables.size(), s.search);
   if (auto t = root.table_opt("pareto")) {
     auto& p = s.pareto;
-    if (t->has("method"))
-      p.method = *search::scalarisation_from_name(
-          t->string("method", {"epsilon", "tchebycheff", "weighted_sum"}));
+    if (t->has("method")) {
+      const std::string method = t->string("method", {"epsilon", "tchebycheff", "weighted_sum", "bayes"});
+      if (method == "bayes") s.front_method = study::FrontMethod::kBayes;
+      else p.method = *search::scalarisation_from_name(method);
+    }
     p.subproblems = static_cast<int>(t->integer_or("subproblems", p.subproblems, {1, 1000}));
     p.chains = static_cast<int>(t->integer_or("chains", p.chains, {1, 1000}));
     p.augmentation = t->number_or("augmentation", p.augmentation, {0.0, 0.5});
@@ -179,6 +184,25 @@ study::Study parse_study(const std::string& text, const std::string& name, const
       const auto r = t->numbers("reference", 2, 2, {1.0, 100.0, true});
       p.reference = {r[0], r[1]};
     }
+  }
+  s.bayes.seed = s.search.seed;
+  s.bayes.reference = s.pareto.reference;
+  s.bayes.constraint_tol = s.search.constraint_tol;
+  if (auto t = root.table_opt("bayes")) {
+    if (s.front_method != study::FrontMethod::kBayes)
+      t->fail("", "[bayes]", "a [bayes] table only with [pareto] method = \"bayes\"");
+    auto& b = s.bayes;
+    const Range any_int{-1e9, 1e9};  // a type check only: the rules are BayesOptions::violation's
+    b.max_evaluations = static_cast<int>(t->integer_or("max_evaluations", b.max_evaluations, any_int));
+    b.initial_samples = static_cast<int>(t->integer_or("initial_samples", b.initial_samples, any_int));
+    b.batch_size = static_cast<int>(t->integer_or("batch_size", b.batch_size, any_int));
+    if (t->has("acquisition"))
+      b.acquisition = *search::acquisition_from_name(t->string("acquisition", {"ehvi", "parego"}));
+    b.candidates = static_cast<int>(t->integer_or("candidates", b.candidates, any_int));
+    b.restarts = static_cast<int>(t->integer_or("restarts", b.restarts, any_int));
+    b.gp_starts = static_cast<int>(t->integer_or("gp_starts", b.gp_starts, any_int));
+    b.noise_floor = t->number_or("noise_floor", b.noise_floor);
+    if (const auto v = b.violation()) t->fail(v->key, v->value, v->rule);
   }
   for (const StrictTable& t : root.tables("reference")) {
     study::Reference r;
@@ -210,7 +234,8 @@ namespace {
 nlohmann::json fidelity_json(const study::Fidelity& f) {
   const auto& d = f.fidelity;
   return {{"horizon_days", d.horizon_days},           {"fe_element_mm", d.fe_element_mm},
-          {"lattice_mm", d.lattice_mm},               {"fe_update_every_days", d.fe_update_every_days},
+          {"lattice_mm", d.lattice_mm},               {"stress_element_mm", d.stress_mm()},
+          {"fe_update_every_days", d.fe_update_every_days},
           {"first_fe_update_day", d.first_fe_update_day}, {"stimulus", evaluate::to_string(d.stimulus)},
           {"seeds", f.seeds}};
 }
@@ -316,9 +341,18 @@ void write_study_run(const study::Study& study, const study::StudyResult& r,
     norm["widened_to_archive"] = r.anchors_widened;
     norm["note"] = "minimised form: maximised objectives are negated";
     summary["normalisation"] = norm;
-    summary["method"] = search::to_string(study.pareto.method);
-    summary["subproblems"] = study.pareto.subproblems;
-    summary["chains"] = study.pareto.chains;
+    if (study.front_method == study::FrontMethod::kBayes) {
+      summary["method"] = "bayes";
+      summary["bayes"] = {{"acquisition", search::to_string(study.bayes.acquisition)},
+                          {"max_evaluations", study.bayes.max_evaluations},
+                          {"batch_size", study.bayes.batch_size},
+                          {"initial_samples",
+                           search::bayes_initial_count(study.bayes, study.variables.size())}};
+    } else {
+      summary["method"] = search::to_string(study.pareto.method);
+      summary["subproblems"] = study.pareto.subproblems;
+      summary["chains"] = study.pareto.chains;
+    }
   } else {
     summary["algorithm"] = search::to_string(study.search.algorithm);
     summary["returned_point_feasible"] = r.returned_point_feasible;

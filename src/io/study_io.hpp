@@ -12,14 +12,18 @@
 ///   [[variables]] key = design key (see study::design_keys()), lower, upper
 ///   [[objectives]] name = registered objective (objectives/); search uses the first, pareto two
 ///   [[constraints]] name = registered objective, max and/or min
-///   [fidelity]    horizon_days, fe_element_mm, lattice_mm, fe_update_every_days,
+///   [fidelity]    horizon_days, fe_element_mm, lattice_mm, stress_element_mm (day-0 stress mesh,
+///                 default fe_element_mm), fe_update_every_days,
 ///                 first_fe_update_day, stimulus, seeds = [..] (objectives are means over seeds)
 ///   [fidelity.final]  the same keys: the front is re-evaluated there (multi-fidelity; optional)
 ///   [search]      algorithm, local, max_evaluations, xtol_rel, initial_step, restarts, seed
 ///   [pareto]      method = epsilon | tchebycheff | weighted_sum, subproblems, chains, augmentation,
 ///                 anchor_evaluations, subproblem_evaluations, algorithm, anchor_tolerance,
 ///                 reference = [1.1, 1.1], initial_samples (Latin-hypercube start, seeded by [search]
-///                 seed; default 2 * variables + 1, 0: none)
+///                 seed; default 2 * variables + 1, 0: none); method = "bayes": Gaussian-process
+///                 search (search::bayes_front) with the settings of
+///   [bayes]       max_evaluations, initial_samples, batch_size, acquisition = ehvi | parego,
+///                 candidates, restarts, gp_starts, noise_floor (search::BayesOptions)
 ///   [[reference]] label, design (design file): marked on the front plot, evaluated like candidates
 /// Defaults of omitted keys: study::default_search_options() and study::default_pareto_options().
 #include <filesystem>

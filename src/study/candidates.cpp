@@ -114,6 +114,7 @@ std::string context_text(const Study& study, const Fidelity& f) {
   t.add("horizon_days", d.horizon_days)
       .add("fe_element_mm", d.fe_element_mm)
       .add("lattice_mm", d.lattice_mm)
+      .add("stress_element_mm", d.stress_mm())
       .add("fe_update_every_days", d.fe_update_every_days)
       .add("first_fe_update_day", d.first_fe_update_day)
       .add("stimulus", evaluate::to_string(d.stimulus));

@@ -125,18 +125,23 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
   if (options.pareto) {
     search::ParetoOptions po = study.pareto;
     po.threads = options.threads;
-    const int total = po.subproblems;
-    const search::ParetoResult r = search::pareto_front(
-        problem, {0, 1}, po, &cache, [&](const search::ParetoProgress& s) {
+    const bool bayes = study.front_method == FrontMethod::kBayes;
+    const search::ParetoProgressFn report = [&](const search::ParetoProgress& s) {
           std::string line = "evaluations " + std::to_string(s.evaluations) + " (" +
-                             std::to_string(s.cache_hits) + " cached), sub-problems " +
-                             std::to_string(s.subproblems_done) + "/" + std::to_string(total);
+                             std::to_string(s.cache_hits) + " cached), " +
+                             (bayes ? "rounds " : "sub-problems ") + std::to_string(s.subproblems_done) +
+                             "/" + std::to_string(bayes ? s.subproblems_total : po.subproblems);
           if (std::isfinite(s.best_f[0]))
             line += ", best " + study.objectives[0] + " " + format_value(resolved.raw(0, s.best_f[0])) +
                     ", best " + study.objectives[1] + " " + format_value(resolved.raw(1, s.best_f[1]));
           if (s.normalised) line += ", hypervolume " + format_value(s.hypervolume);
           say(line, false);
-        });
+        };
+    search::BayesOptions bo = study.bayes;
+    bo.threads = options.threads;
+    const search::ParetoResult r = study.front_method == FrontMethod::kBayes
+                                       ? search::bayes_front(problem, {0, 1}, bo, &cache, report)
+                                       : search::pareto_front(problem, {0, 1}, po, &cache, report);
     history = r.history;
     front = r.archive;
     result.status = r.status;

@@ -13,6 +13,7 @@
 #include "evaluate/evaluator.hpp"
 #include "evaluate/model_version.hpp"
 #include "geometry/design.hpp"
+#include "search/bayes.hpp"
 #include "search/optimise.hpp"
 #include "search/pareto.hpp"
 
@@ -50,6 +51,11 @@ search::SearchOptions default_search_options();
 search::ParetoOptions default_pareto_options(std::size_t variables,
                                              const search::SearchOptions& search);
 
+/// How a Pareto study searches: a sweep of scalarised sub-problems (search::pareto_front, the
+/// [pareto] method epsilon | tchebycheff | weighted_sum) or Bayesian optimisation with Gaussian-process
+/// surrogates (search::bayes_front, method "bayes", settings in the [bayes] table).
+enum class FrontMethod { kSweep, kBayes };
+
 struct Study {
   std::string name, description;
   std::filesystem::path file;         ///< the study file
@@ -66,7 +72,11 @@ struct Study {
   Fidelity fidelity;
   std::optional<Fidelity> final_fidelity;  ///< the front (or best design) re-evaluated there
   search::SearchOptions search = default_search_options();
+  FrontMethod front_method = FrontMethod::kSweep;
   search::ParetoOptions pareto = default_pareto_options(0, default_search_options());
+  /// Settings of the "bayes" method (search::BayesOptions' defaults; seed and reference point come
+  /// from [search] seed and [pareto] reference).
+  search::BayesOptions bayes;
   std::vector<Reference> references;
 };
 

@@ -134,3 +134,35 @@ TEST(StudyIo, CacheKeyFollowsTheDefectFileContentAndTheModelVersion) {
   EXPECT_FALSE(study::is_foreign_cache_key(before, key_before));
   EXPECT_TRUE(study::is_foreign_cache_key(before, "design:0123abcd"));  // a key of the format before
 }
+
+TEST(StudyIo, BayesTableIsStrictAndOnlyWithTheBayesMethod) {
+  const study::Study d = io::load_study((kStudies / "femur_poroelastic.toml").string());
+  EXPECT_EQ(d.front_method, study::FrontMethod::kBayes);
+  EXPECT_EQ(d.bayes.max_evaluations, 16);
+  EXPECT_EQ(d.bayes.batch_size, 2);
+  EXPECT_EQ(d.bayes.acquisition, search::Acquisition::kEhvi);
+  EXPECT_EQ(d.objectives, (std::vector<std::string>{"ingrowth", "p99_von_mises"}));
+  EXPECT_EQ(d.fidelity.fidelity.stimulus, evaluate::StimulusModel::kPoroelastic);
+  EXPECT_DOUBLE_EQ(d.fidelity.fidelity.stress_mm(), 0.5);
+  EXPECT_EQ(d.references.size(), 6u);
+
+  const std::string text = read(kStudies / "femur_poroelastic.toml");
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    return t;
+  };
+  // A wrong key is refused by name; a broken rule names the key, the value and the rule.
+  EXPECT_NE(error_of(with("batch_size = 2", "batch = 2")).find("batch"), std::string::npos);
+  const std::string zero = error_of(with("batch_size = 2", "batch_size = 0"));
+  EXPECT_NE(zero.find("batch_size"), std::string::npos) << zero;
+  EXPECT_NE(zero.find(">= 1"), std::string::npos) << zero;
+  EXPECT_NE(error_of(with("acquisition = \"ehvi\"", "acquisition = \"ucb\"")).find("acquisition"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("method = \"bayes\"", "method = \"epsilon\"")).find("[bayes]"),
+            std::string::npos);
+  EXPECT_NE(error_of(with("stress_element_mm = 0.5", "stress_element_mm = 0.35")).find("stress_element_mm"),
+            std::string::npos);
+}

@@ -247,3 +247,30 @@ TEST(StudyRun, RemoteEvaluationGivesTheSameRunAsLocal) {
   EXPECT_EQ(remote.references[0].objectives, local.references[0].objectives);
   EXPECT_EQ(remote.references[0].final_objectives, local.references[0].final_objectives);
 }
+
+TEST(StudyRun, BayesStudyFindsAFrontWhateverTheThreadCount) {
+  // The default study's method on the analytic stand-in: a front from a small budget, the same at 1
+  // and 2 threads (synchronous batches of fixed size), every evaluation cached for a rerun.
+  study::Study s = io::load_study((kStudies / "femur_poroelastic.toml").string());
+  s.references.clear();
+  s.closure_panels = 16;
+  const fs::path root = fs::path(FGS_BINARY_DIR) / "test-study-run" / "bayes";
+  fs::remove_all(root);
+  std::atomic<long> calls{0};
+  const study::DesignEvaluator evaluator = [&calls](const geometry::Design& d,
+                                                    const evaluate::Fidelity& f) {
+    return stand_in(d, f, &calls);
+  };
+  const study::StudyResult one = run_into(s, evaluator, root / "one", 1);
+  const long fresh = calls.load();
+  EXPECT_EQ(one.history.size(), 16u);
+  EXPECT_GE(one.front.size(), 4u);
+  EXPECT_GT(one.hypervolume, 0.3);
+  const study::StudyResult two = run_into(s, evaluator, root / "two", 2);
+  EXPECT_EQ(io::read_file(root / "one" / "pareto.csv"), io::read_file(root / "two" / "pareto.csv"));
+  calls = 0;
+  const study::StudyResult again = run_into(s, evaluator, root / "one", 2);
+  EXPECT_EQ(calls.load(), 0) << "a rerun evaluated again";
+  EXPECT_EQ(again.hypervolume, one.hypervolume);
+  EXPECT_EQ(fresh, 16);
+}
