@@ -82,12 +82,13 @@ struct BayesOptions {
   /// Hypervolume reference point in normalised objectives (EHVI and the reported figure).
   Point2 reference{1.1, 1.1};
   /// Where EHVI's normalisation puts the nadir, hence its reference point: the front's worst value
-  /// of each objective moved this fraction of the way to the worst feasible value seen. 1 (the
-  /// box of every feasible point) is robust; 0 (the front's own box, as BoTorch infers one) lets
-  /// the search stall when a few points at one end dominate all others: nothing outside their tiny
-  /// box improves (ZDT3 at 2 variables: 0.18 of the exact hypervolume after 50 evaluations, against
-  /// 0.94 with 1). Values in between weight the middle of the front more than its ends (DTLZ2 at 4
-  /// variables after 50: 0.95 with 0, 0.90 with 1), but 0.5 already stalls ZDT3 at 0.87.
+  /// of each objective moved this fraction of the way to the worst feasible value seen. 1 (the box
+  /// of every feasible point) is the robust default. 0 (the front's own box, as BoTorch infers a
+  /// reference point) lets the search stall when a few points at one end dominate all others, as
+  /// nothing outside their tiny box improves: ZDT3 with 2 variables stayed at 0.18 of the exact
+  /// hypervolume after 50 evaluations (one seed; 0.95 over 5 seeds with 1), and 0.5 still stalled
+  /// it at 0.87. Smaller values weight the middle of a front more than its ends: DTLZ2 with 4
+  /// variables after 50 evaluations, 0.95 with 0 against 0.90 with 1 (3 seeds).
   double reference_spread = 1;
   /// Threads for evaluations and model work; 0: OpenMP default. Results do not depend on it.
   int threads = 0;
