@@ -10,7 +10,7 @@
 //   BraninCurrin (Belakaria et al. 2019, as in BoTorch's test problems), x in [0, 1]^2:
 //     Branin at (15 x1 - 5, 15 x2) and Currin's exponential function at x.
 // Fronts: ZDT1/ZDT2/DTLZ2 exactly; ZDT3 from 10^6 points of its g = 1 curve; BraninCurrin from a
-// 2001 x 2001 grid, then the non-dominated set (the caller may merge points found by the methods).
+// 8001 x 8001 grid, then the non-dominated set.
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -124,6 +124,9 @@ inline AnalyticProblem dtlz2(int n) {
   return p;
 }
 
+/// Grid intervals per variable of BraninCurrin's reference front.
+inline constexpr int kBraninCurrinGrid = 8000;
+
 inline AnalyticProblem branin_currin() {
   AnalyticProblem p;
   p.name = "branin_currin";
@@ -134,14 +137,19 @@ inline AnalyticProblem branin_currin() {
     o.objectives = {branin(x[0], x[1]), currin(x[0], x[1])};
     return o;
   };
-  std::vector<search::Point2> pts;
-  const int m = 2000;
-  pts.reserve((m + 1) * (m + 1));
-  for (int i = 0; i <= m; ++i)
-    for (int j = 0; j <= m; ++j) {
-      const double a = double(i) / m, b = double(j) / m;
-      pts.push_back({branin(a, b), currin(a, b)});
+  // The grid's hypervolume converges only as O(h): to BoTorch's reference point (18, 6) in raw
+  // units it is 59.149, 59.280, 59.344, 59.375 at m = 1000, 2000, 4000, 8000 (BoTorch states 59.360,
+  // from NSGA-II), so m = 8000 is within about 0.05 % of the limit. Rows are filtered as they
+  // come, to keep 6.4e7 points out of memory.
+  std::vector<search::Point2> pts, row(kBraninCurrinGrid + 1);
+  for (int i = 0; i <= kBraninCurrinGrid; ++i) {
+    const double a = double(i) / kBraninCurrinGrid;
+    for (int j = 0; j <= kBraninCurrinGrid; ++j) {
+      const double b = double(j) / kBraninCurrinGrid;
+      row[j] = {branin(a, b), currin(a, b)};
     }
+    for (std::size_t k : search::non_dominated(row)) pts.push_back(row[k]);
+  }
   set_front(p, pts);
   return p;
 }

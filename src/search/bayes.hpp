@@ -42,6 +42,7 @@ namespace fgs::search {
 enum class Acquisition { kEhvi, kParego };
 /// "ehvi" or "parego".
 std::optional<Acquisition> acquisition_from_name(std::string_view name);
+/// The name acquisition_from_name reads.
 const char* to_string(Acquisition acquisition);
 
 /// One broken option rule: the option's name (as in a study table), its value and the rule.
@@ -154,6 +155,7 @@ class BayesOptimiser {
   std::vector<std::vector<double>> propose(int k, const std::vector<std::vector<double>>& pending = {});
   /// Points told so far (target fidelity; low-fidelity ones apart).
   std::size_t observations() const { return xs_.size(); }
+  /// Low-fidelity points told so far.
   std::size_t low_fidelity_observations() const { return xs_low_.size(); }
   /// Diagnostics of the last model fit and proposal.
   const BayesModelInfo& model_info() const { return info_; }
