@@ -16,7 +16,10 @@
 /// whose probability of success is Phi(mean / sd) of its latent posterior. It reuses the regression
 /// machinery (no Laplace or EP approximation, no extra dependency), is exact to compute, and goes to
 /// 0 near failed points and to the prior success rate far from data, so the acquisition avoids the
-/// failed region without forbidding unexplored parts of the box.
+/// failed region without forbidding unexplored parts of the box. Its length scales are kept at or
+/// above 0.1 of the box: fitted freely, they shrink to resolve the step at the region's edge and the
+/// classifier then forgets the region between failed points (the test with a failed slab across
+/// the front: 11 failed proposals in 30 without the floor, 5 with it, 24 with no classifier).
 ///
 /// The acquisition is maximised from a seeded pool of Latin-hypercube candidates plus perturbations
 /// of the current front's points, the best `restarts` of which are refined by L-BFGS (NLopt) on the
