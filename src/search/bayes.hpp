@@ -16,7 +16,10 @@
 /// whose probability of success is Phi(mean / sd) of its latent posterior. It reuses the regression
 /// machinery (no Laplace or EP approximation, no extra dependency), is exact to compute, and goes to
 /// 0 near failed points and to the prior success rate far from data, so the acquisition avoids the
-/// failed region without forbidding unexplored parts of the box.
+/// failed region without forbidding unexplored parts of the box. Its length scales are kept at or
+/// above 0.1 of the box: fitted freely, they shrink to resolve the step at the region's edge and the
+/// classifier then forgets the region between failed points (the test with a failed slab across
+/// the front: 11 failed proposals in 30 without the floor, 5 with it, 24 with no classifier).
 ///
 /// The acquisition is maximised from a seeded pool of Latin-hypercube candidates plus perturbations
 /// of the current front's points, the best `restarts` of which are refined by L-BFGS (NLopt) on the
@@ -42,6 +45,7 @@ namespace fgs::search {
 enum class Acquisition { kEhvi, kParego };
 /// "ehvi" or "parego".
 std::optional<Acquisition> acquisition_from_name(std::string_view name);
+/// The name acquisition_from_name reads.
 const char* to_string(Acquisition acquisition);
 
 /// One broken option rule: the option's name (as in a study table), its value and the rule.
@@ -82,12 +86,13 @@ struct BayesOptions {
   /// Hypervolume reference point in normalised objectives (EHVI and the reported figure).
   Point2 reference{1.1, 1.1};
   /// Where EHVI's normalisation puts the nadir, hence its reference point: the front's worst value
-  /// of each objective moved this fraction of the way to the worst feasible value seen. 1 (the
-  /// box of every feasible point) is robust; 0 (the front's own box, as BoTorch infers one) lets
-  /// the search stall when a few points at one end dominate all others: nothing outside their tiny
-  /// box improves (ZDT3 at 2 variables: 0.18 of the exact hypervolume after 50 evaluations, against
-  /// 0.94 with 1). Values in between weight the middle of the front more than its ends (DTLZ2 at 4
-  /// variables after 50: 0.95 with 0, 0.90 with 1), but 0.5 already stalls ZDT3 at 0.87.
+  /// of each objective moved this fraction of the way to the worst feasible value seen. 1 (the box
+  /// of every feasible point) is the robust default. 0 (the front's own box, as BoTorch infers a
+  /// reference point) lets the search stall when a few points at one end dominate all others, as
+  /// nothing outside their tiny box improves: ZDT3 with 2 variables stayed at 0.18 of the exact
+  /// hypervolume after 50 evaluations (one seed; 0.95 over 5 seeds with 1), and 0.5 still stalled
+  /// it at 0.87. Smaller values weight the middle of a front more than its ends: DTLZ2 with 4
+  /// variables after 50 evaluations, 0.95 with 0 against 0.90 with 1 (3 seeds).
   double reference_spread = 1;
   /// Threads for evaluations and model work; 0: OpenMP default. Results do not depend on it.
   int threads = 0;
@@ -153,6 +158,7 @@ class BayesOptimiser {
   std::vector<std::vector<double>> propose(int k, const std::vector<std::vector<double>>& pending = {});
   /// Points told so far (target fidelity; low-fidelity ones apart).
   std::size_t observations() const { return xs_.size(); }
+  /// Low-fidelity points told so far.
   std::size_t low_fidelity_observations() const { return xs_low_.size(); }
   /// Diagnostics of the last model fit and proposal.
   const BayesModelInfo& model_info() const { return info_; }
