@@ -11,18 +11,22 @@
 // count), every evaluation cached in <out>.cache and kept in the non-dominated archive, 4 the front
 // re-evaluated at the final fidelity, 5 pareto.csv, history.csv, front.svg / front.png with the
 // study's reference designs, designs/front_NN.toml, summary.json (hypervolume, reference point).
+// Under MPI (`mpirun -np N fgscaffold pareto study.toml`, or --mpi) the evaluations run on ranks
+// 1..N-1 and rank 0 keeps the search and the cache (docs/cluster.md).
 #include "cli/command.hpp"
 
 namespace fgs::cli {
 
 /// Defined in cmd_search.cpp.
 int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache,
-                      bool no_final);
+                      bool no_final, bool mpi);
+extern const char* const kMpiFlagHelp;
 
 namespace {
 struct ParetoCommandOptions {
   std::string cache;
   bool no_final = false;
+  bool mpi = false;
 };
 ParetoCommandOptions pareto_opts;
 
@@ -33,9 +37,11 @@ const bool registered = register_command({
       app.add_option("--cache", pareto_opts.cache, "evaluation cache file (default <out>.cache)");
       app.add_flag("--no-final", pareto_opts.no_final,
                    "skip the re-evaluation of the front at the final fidelity");
+      app.add_flag("--mpi", pareto_opts.mpi, kMpiFlagHelp);
     },
     [](const CommonOptions& common) {
-      return run_study_command(common, true, pareto_opts.cache, pareto_opts.no_final);
+      return run_study_command(common, true, pareto_opts.cache, pareto_opts.no_final,
+                               pareto_opts.mpi);
     },
 });
 }  // namespace

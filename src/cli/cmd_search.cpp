@@ -9,8 +9,15 @@
 // named objectives and constraints, 3 NLopt search with every evaluation cached in <out>.cache (a
 // rerun or an interrupted run re-evaluates nothing), 4 the best design re-evaluated at the final
 // fidelity, 5 history.csv, best.csv, designs/best_00.toml, summary.json, manifest.json.
+//
+// On a cluster (`mpirun -np N fgscaffold search|pareto study.toml`, or `--mpi`): rank 0 runs the study
+// and keeps the cache, the other ranks evaluate its requests (study/mpi_farm.hpp, docs/cluster.md).
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <optional>
 
 #include "cli/command.hpp"
 #include "core/error.hpp"
@@ -18,27 +25,34 @@
 #include "io/study_io.hpp"
 #include "search/cache.hpp"
 #include "study/candidates.hpp"
+#include "study/mpi_farm.hpp"
 #include "study/run.hpp"
 
 namespace fgs::cli {
+
+/// Help of the --mpi flag of `search` and `pareto` (declared in cmd_pareto.cpp too).
+extern const char* const kMpiFlagHelp;
+const char* const kMpiFlagHelp =
+    "evaluate on MPI ranks: rank 0 runs the study, the others evaluate (implied when started by "
+    "mpirun or srun)";
 
 namespace {
 struct StudyCommandOptions {
   std::string cache;
   bool no_final = false;
+  bool mpi = false;
 };
 StudyCommandOptions search_opts;
 
 void add_search_options(CLI::App& app) {
   app.add_option("--cache", search_opts.cache, "evaluation cache file (default <out>.cache)");
   app.add_flag("--no-final", search_opts.no_final, "skip the re-evaluation at the final fidelity");
+  app.add_flag("--mpi", search_opts.mpi, kMpiFlagHelp);
 }
-}  // namespace
 
-/// Shared by `search` and `pareto`: run the study named by common.input with the coupled evaluator.
-int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache_option,
-                      bool no_final) {
-  // 1. Inputs: the study and the defect and design files it names.
+/// The study of common.input and the defect and design files it names, checked (every rank of a
+/// farm loads it the same way).
+study::Study load_checked_study(const CommonOptions& common, bool no_final) {
   study::Study study = io::load_study(common.input);
   if (no_final) study.final_fidelity.reset();
   if (auto rule = study::lattice_rule(study.fidelity, study.defect); !rule.empty())
@@ -48,8 +62,14 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
     if (auto rule = study::lattice_rule(*study.final_fidelity, study.defect); !rule.empty())
       throw core::InputError(common.input, "fidelity.final.lattice_mm",
                              core::format_number(study.final_fidelity->fidelity.lattice_mm), rule);
+  return study;
+}
 
-  // 2. The evaluation cache: every evaluation of every run of this study, appended as it completes.
+/// Run `study` in this process (evaluations on its threads, or on `farm`'s workers), with the cache
+/// and the run folder of this process.
+int run_here(const CommonOptions& common, const study::Study& study, bool pareto,
+             const std::string& cache_option, study::FarmMaster* farm) {
+  // The evaluation cache: every evaluation of every run of this study, appended as it completes.
   const std::filesystem::path out_dir = common.run_dir();
   const std::filesystem::path cache_path =
       cache_option.empty() ? std::filesystem::path(out_dir.string() + ".cache")
@@ -69,17 +89,29 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
                  " cached evaluations in " + cache_path.string(),
              true);
 
-  // 3. The search with the coupled evaluator (closure + defect lattice + day loop per candidate).
+  // The search with the coupled evaluator (closure + defect lattice + day loop per candidate).
   study::RunOptions o;
   o.pareto = pareto;
   o.threads = common.threads;
+  if (farm) {
+    // Every evaluation goes to the farm; enough threads here that the farm's slots, not this rank's
+    // threads, bound the search's concurrent requests (the result depends on neither).
+    o.remote = farm->remote();
+    o.threads = std::max(common.threads > 0 ? common.threads : omp_get_max_threads(), farm->slots());
+    progress(common,
+             common.subcommand + " MPI: " + std::to_string(farm->workers()) + " worker ranks, " +
+                 std::to_string(farm->slots()) + " evaluation slots, up to " +
+                 std::to_string(o.threads) + " concurrent requests",
+             true);
+  }
   o.progress = [&common](const std::string& line, bool final) {
     progress(common, common.subcommand + " " + line, final);
   };
   const study::StudyResult r =
       study::run_study(study, study::coupled_evaluator(study.defect), cache, o);
+  if (farm) farm->stop(0);  // the workers are done; the run folder is rank 0's alone
 
-  // 4. The run folder.
+  // The run folder.
   io::write_study_run(study, r, {out_dir, cache_path, common.subcommand, common.threads});
   progress(common,
            common.subcommand + " done: " + std::to_string(r.front.size()) +
@@ -90,13 +122,78 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
   return r.status == core::SolveStatus::kInfeasible ? 1 : 0;
 }
 
+/// The study on an MPI farm: rank 0 runs it, the other ranks evaluate its requests; one rank alone
+/// runs it as without MPI.
+int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cache_option,
+                bool no_final) {
+  study::MpiSession session;
+  if (session.size() == 1) return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
+
+  std::optional<study::Study> study;
+  std::exception_ptr error;
+  try {
+    study.emplace(load_checked_study(common, no_final));
+  } catch (...) {
+    error = std::current_exception();
+  }
+  const std::string fingerprint = study ? study::study_fingerprint(*study) : "";
+
+  if (session.rank() != 0) {
+    study::wire::Hello hello;
+    hello.ok = study.has_value();
+    hello.slots = common.threads > 0 ? common.threads : omp_get_max_threads();
+    hello.text = fingerprint;
+    if (error) try {
+        std::rethrow_exception(error);
+      } catch (const std::exception& e) {
+        hello.text = e.what();
+      }
+    if (!study) return study::serve_farm(session, hello, {});
+    const study::ResolvedObjectives resolved = study::resolve_objectives(*study);
+    const study::DesignEvaluator evaluator = study::coupled_evaluator(study->defect);
+    return study::serve_farm(session, hello, [&](const study::EvaluationRequest& request) {
+      return study::serve_request(*study, resolved, evaluator, request);
+    });
+  }
+
+  study::FarmMaster farm(session, fingerprint, error);  // throws rank 0's or a worker's error
+  try {
+    return run_here(common, *study, pareto, cache_option, &farm);
+  } catch (const core::InputError&) {
+    farm.stop(2);
+    throw;
+  } catch (...) {
+    farm.stop(1);
+    throw;
+  }
+}
+}  // namespace
+
+/// Shared by `search` and `pareto`: run the study named by common.input with the coupled evaluator,
+/// in this process or, under MPI, on a farm of ranks.
+int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache_option,
+                      bool no_final, bool mpi) {
+  const study::MpiLaunch launch = study::detect_mpi_launch();
+  if (!study::mpi_available()) {
+    if (mpi) throw core::InputError("", "--mpi", "", "this build has no MPI");
+    if (launch.size > 1 || launch.rank > 0)
+      throw core::InputError("", "", "",
+                             "started by an MPI launcher (" + launch.variable +
+                                 ") but this build has no MPI: every rank would run the whole study");
+  } else if (mpi || launch.launched) {
+    return run_on_farm(common, pareto, cache_option, no_final);
+  }
+  return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
+}
+
 namespace {
 const bool registered = register_command({
     "search",
     "single-objective design search of a study (first objective, under its constraints)",
     add_search_options,
     [](const CommonOptions& common) {
-      return run_study_command(common, false, search_opts.cache, search_opts.no_final);
+      return run_study_command(common, false, search_opts.cache, search_opts.no_final,
+                               search_opts.mpi);
     },
 });
 }  // namespace
