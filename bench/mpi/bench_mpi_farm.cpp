@@ -129,12 +129,13 @@ int main(int argc, char** argv) {
     hello.ok = true;
     hello.slots = o.slots;
     hello.text = "bench";
-    return study::serve_farm(session, hello, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
+    study::serve_farm(session, hello, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
+    return 0;
   }
   study::FarmMaster farm(session, "bench");
   const double wall = drive(farm.slots(), o.evals, [&](const study::EvaluationRequest& r) { return farm.evaluate(r); });
   const study::FarmStats s = farm.stats();
-  farm.stop(0);
+  farm.stop();
   report(session.size(), farm.slots(), o, wall, (s.round_trip_s - s.worker_s) / s.requests * 1e3);
   return 0;
 }

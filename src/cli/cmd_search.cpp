@@ -109,7 +109,7 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
   };
   const study::StudyResult r =
       study::run_study(study, study::coupled_evaluator(study.defect), cache, o);
-  if (farm) farm->stop(0);  // the workers are done; the run folder is rank 0's alone
+  if (farm) farm->stop();  // the workers are done; the run folder is rank 0's alone
 
   // The run folder.
   io::write_study_run(study, r, {out_dir, cache_path, common.subcommand, common.threads});
@@ -127,16 +127,23 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
 int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cache_option,
                 bool no_final) {
   study::MpiSession session;
-  if (session.size() == 1) return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
+  if (session.size() == 1)
+    return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
 
+  // Every rank loads the study; an error here must still reach the handshake (or the other ranks
+  // would wait for this one).
   std::optional<study::Study> study;
+  std::optional<study::ResolvedObjectives> resolved;
+  std::string fingerprint;
   std::exception_ptr error;
   try {
     study.emplace(load_checked_study(common, no_final));
+    resolved.emplace(study::resolve_objectives(*study));
+    fingerprint = study::study_fingerprint(*study);
   } catch (...) {
     error = std::current_exception();
+    study.reset();
   }
-  const std::string fingerprint = study ? study::study_fingerprint(*study) : "";
 
   if (session.rank() != 0) {
     study::wire::Hello hello;
@@ -147,25 +154,23 @@ int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cac
         std::rethrow_exception(error);
       } catch (const std::exception& e) {
         hello.text = e.what();
+      } catch (...) {
+        hello.text = "unknown error";
       }
-    if (!study) return study::serve_farm(session, hello, {});
-    const study::ResolvedObjectives resolved = study::resolve_objectives(*study);
-    const study::DesignEvaluator evaluator = study::coupled_evaluator(study->defect);
-    return study::serve_farm(session, hello, [&](const study::EvaluationRequest& request) {
-      return study::serve_request(*study, resolved, evaluator, request);
-    });
+    if (!study) {
+      study::serve_farm(session, hello, {});
+    } else {
+      const study::DesignEvaluator evaluator = study::coupled_evaluator(study->defect);
+      study::serve_farm(session, hello, [&](const study::EvaluationRequest& request) {
+        return study::serve_request(*study, *resolved, evaluator, request);
+      });
+    }
+    return 0;  // the job's exit status and any error message are rank 0's
   }
 
-  study::FarmMaster farm(session, fingerprint, error);  // throws rank 0's or a worker's error
-  try {
-    return run_here(common, *study, pareto, cache_option, &farm);
-  } catch (const core::InputError&) {
-    farm.stop(2);
-    throw;
-  } catch (...) {
-    farm.stop(1);
-    throw;
-  }
+  // Throws rank 0's or a worker's error; stops the workers when run_here throws.
+  study::FarmMaster farm(session, fingerprint, error);
+  return run_here(common, *study, pareto, cache_option, &farm);
 }
 }  // namespace
 

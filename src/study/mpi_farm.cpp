@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <list>
 #include <future>
 #include <mutex>
 #include <stdexcept>
@@ -218,16 +219,9 @@ std::optional<std::pair<std::uint64_t, search::Outcome>> decode_outcome(const st
   return std::make_pair(id, std::move(outcome));
 }
 
-std::string encode_stop(int exit_code) {
-  return Writer(kStopKind).put(static_cast<std::int32_t>(exit_code)).take();
-}
+std::string encode_stop() { return Writer(kStopKind).take(); }
 
-std::optional<int> decode_stop(const std::string& bytes) {
-  Reader r(bytes, kStopKind);
-  const int code = r.get<std::int32_t>();
-  if (!r.complete()) return std::nullopt;
-  return code;
-}
+bool is_stop(const std::string& bytes) { return Reader(bytes, kStopKind).complete(); }
 
 }  // namespace wire
 
@@ -239,17 +233,6 @@ search::Outcome failed(std::string reason) {
   out.ok = false;
   out.reason = std::move(reason);
   return out;
-}
-
-/// Exit status for an exception: 2 for bad input, 1 otherwise (as main's).
-int exit_code_of(std::exception_ptr error) {
-  try {
-    std::rethrow_exception(error);
-  } catch (const core::InputError&) {
-    return 2;
-  } catch (...) {
-    return 1;
-  }
 }
 
 /// Idle wait of the polling loops: starts short (a reply that is already on its way is seen within
@@ -299,6 +282,10 @@ std::string receive_from(int source, int tag, MPI_Status* status) {
     if (flag) return receive(*status);
     std::this_thread::sleep_for(backoff.next());
   }
+}
+
+std::exception_ptr stopped_error() {
+  return std::make_exception_ptr(std::runtime_error("the MPI farm was asked for an evaluation after it stopped"));
 }
 
 [[noreturn]] void protocol_failure(const std::string& what) {
@@ -356,14 +343,13 @@ struct FarmMaster::Impl {
   std::condition_variable wake;
   std::deque<std::unique_ptr<Job>> incoming;
   bool stopping = false, stopped = false;
-  int stop_code = 0;
   std::uint64_t next_id = 1;
   FarmStats stats;
 
   explicit Impl(MpiSession& s) : session(s), free_slots(s.size(), 0) {}
 
-  void stop_workers(int code) {
-    const std::string bytes = wire::encode_stop(code);
+  void stop_workers() {
+    const std::string bytes = wire::encode_stop();
     for (int r = 1; r < session.size(); ++r) send(bytes, r, kStopTag);
   }
 
@@ -374,7 +360,6 @@ struct FarmMaster::Impl {
     Backoff backoff;
     while (true) {
       bool active = false, stop_now = false;
-      int code = 0;
       {
         std::unique_lock lock(mutex);
         wake.wait_for(lock, backoff.next(), [&] { return !incoming.empty() || stopping; });
@@ -383,13 +368,13 @@ struct FarmMaster::Impl {
           incoming.pop_front();
         }
         stop_now = stopping;
-        code = stop_code;
       }
       if (stop_now) {
-        // Normally nothing is waiting here; after an error on rank 0 the waiting threads get told.
-        for (auto& job : queue) job->promise.set_value(failed("the MPI farm stopped"));
-        for (auto& [id, entry] : in_flight) entry.second->promise.set_value(failed("the MPI farm stopped"));
-        stop_workers(code);
+        // The run stops the farm once it needs no more evaluations, so nothing waits here. Should a
+        // request still wait, it gets an exception, never an outcome the journal would keep.
+        for (auto& job : queue) job->promise.set_exception(stopped_error());
+        for (auto& [id, entry] : in_flight) entry.second->promise.set_exception(stopped_error());
+        stop_workers();
         return;
       }
       // Dispatch: the oldest request to the worker with the most free slots.
@@ -464,25 +449,25 @@ FarmMaster::FarmMaster(MpiSession& session, const std::string& fingerprint,
     }
   }
   if (rank0_error) {
-    impl_->stop_workers(exit_code_of(rank0_error));
+    impl_->stop_workers();
     impl_->stopped = true;
     std::rethrow_exception(rank0_error);
   }
   if (!problem.empty()) {
-    impl_->stop_workers(2);
+    impl_->stop_workers();
     impl_->stopped = true;
     throw core::InputError("MPI rank " + std::to_string(problem_rank), "", "", problem);
   }
   impl_->dispatcher = std::thread([this] { impl_->run(); });
 }
 
-FarmMaster::~FarmMaster() { stop(1); }
+FarmMaster::~FarmMaster() { stop(); }
 
 search::Outcome FarmMaster::evaluate(const EvaluationRequest& request) {
   std::future<search::Outcome> result;
   {
     std::lock_guard lock(impl_->mutex);
-    if (impl_->stopping || impl_->stopped) return failed("the MPI farm stopped");
+    if (impl_->stopping || impl_->stopped) std::rethrow_exception(stopped_error());
     auto job = std::make_unique<Impl::Job>();
     job->id = impl_->next_id++;
     job->bytes = wire::encode(job->id, request);
@@ -501,12 +486,11 @@ RemoteEvaluateFn FarmMaster::remote() {
 int FarmMaster::workers() const { return impl_->session.size() - 1; }
 int FarmMaster::slots() const { return impl_->total_slots; }
 
-void FarmMaster::stop(int exit_code) {
+void FarmMaster::stop() {
   {
     std::lock_guard lock(impl_->mutex);
     if (impl_->stopping || impl_->stopped) return;
     impl_->stopping = true;
-    impl_->stop_code = exit_code;
   }
   impl_->wake.notify_one();
   if (impl_->dispatcher.joinable()) impl_->dispatcher.join();
@@ -522,17 +506,16 @@ FarmStats FarmMaster::stats() const {
 // ---------------------------------------------------------------------------------------------------
 // Worker ranks.
 
-int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler) {
+void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler) {
   send(wire::encode(hello), 0, kHelloTag);
   const std::string rank_name = "rank " + std::to_string(session.rank());
-  auto stop_code = [&](const std::string& bytes) {
-    const auto code = wire::decode_stop(bytes);
-    if (!code) protocol_failure(rank_name + " got a malformed stop");
-    return *code;
+  auto check_stop = [&](const std::string& bytes) {
+    if (!wire::is_stop(bytes)) protocol_failure(rank_name + " got a malformed stop");
   };
   if (!hello.ok) {  // rank 0 stops the farm on this hello
     MPI_Status status;
-    return stop_code(receive_from(0, kStopTag, &status));
+    check_stop(receive_from(0, kStopTag, &status));
+    return;
   }
 
   struct Job {
@@ -580,8 +563,8 @@ int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandl
     });
 
   // The main thread makes every MPI call: requests in, outcomes out, until the stop.
+  std::list<std::pair<MPI_Request, std::string>> sending;  // outcomes on their way (stable addresses)
   Backoff backoff;
-  int code = 0;
   while (true) {
     bool active = false;
     int flag = 0;
@@ -590,7 +573,7 @@ int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandl
     if (flag) {
       const std::string bytes = receive(status);
       if (status.MPI_TAG == kStopTag) {
-        code = stop_code(bytes);
+        check_stop(bytes);
         break;
       }
       auto decoded = status.MPI_TAG == kRequestTag ? wire::decode_request(bytes) : std::nullopt;
@@ -611,8 +594,30 @@ int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandl
       out.swap(results);
       busy -= static_cast<int>(out.size());
     }
-    for (const auto& bytes : out) send(bytes, 0, kOutcomeTag);
+    // Non-blocking sends: this rank keeps receiving while an outcome waits for rank 0, so neither
+    // side can block the other whatever the message sizes.
+    for (auto& bytes : out) {
+      sending.emplace_back();
+      sending.back().second = std::move(bytes);
+      const std::string& b = sending.back().second;
+      MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, 0, kOutcomeTag, MPI_COMM_WORLD,
+                &sending.back().first);
+    }
+    std::erase_if(sending, [](auto& s) {
+      int done = 0;
+      MPI_Test(&s.first, &done, MPI_STATUS_IGNORE);
+      return done != 0;
+    });
     if (active || !out.empty()) backoff.reset();
+  }
+  // Normally rank 0 has taken every outcome; give the last sends a moment to complete.
+  for (int i = 0; i < 1000 && !sending.empty(); ++i) {
+    std::erase_if(sending, [](auto& s) {
+      int done = 0;
+      MPI_Test(&s.first, &done, MPI_STATUS_IGNORE);
+      return done != 0;
+    });
+    if (!sending.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
 
   bool running;
@@ -621,15 +626,15 @@ int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandl
     running = busy > 0;
     quit = true;
   }
-  if (running) {
-    // Stopped with evaluations under way (an error on rank 0): their results are not wanted.
-    session.finalize();
+  if (running || !sending.empty()) {
+    // Stopped with evaluations under way (an error on rank 0): their results are not wanted. An
+    // outcome rank 0 will never receive would hold MPI_Finalize up, so then exit without it.
+    if (sending.empty()) session.finalize();
     std::fflush(nullptr);
-    std::_Exit(code);
+    std::_Exit(0);
   }
   job_ready.notify_all();
   for (auto& t : slots) t.join();
-  return code;
 }
 
 #else  // no MPI in this build
@@ -650,9 +655,9 @@ search::Outcome FarmMaster::evaluate(const EvaluationRequest&) { no_mpi(); }
 RemoteEvaluateFn FarmMaster::remote() { no_mpi(); }
 int FarmMaster::workers() const { return 0; }
 int FarmMaster::slots() const { return 0; }
-void FarmMaster::stop(int) {}
+void FarmMaster::stop() {}
 FarmStats FarmMaster::stats() const { return {}; }
-int serve_farm(MpiSession&, const wire::Hello&, const RequestHandler&) { no_mpi(); }
+void serve_farm(MpiSession&, const wire::Hello&, const RequestHandler&) { no_mpi(); }
 
 #endif
 

@@ -61,8 +61,8 @@ std::string encode(std::uint64_t id, const EvaluationRequest& request);
 std::optional<std::pair<std::uint64_t, EvaluationRequest>> decode_request(const std::string& bytes);
 std::string encode(std::uint64_t id, const search::Outcome& outcome);
 std::optional<std::pair<std::uint64_t, search::Outcome>> decode_outcome(const std::string& bytes);
-std::string encode_stop(int exit_code);
-std::optional<int> decode_stop(const std::string& bytes);
+std::string encode_stop();
+bool is_stop(const std::string& bytes);
 }  // namespace wire
 
 /// MPI for this process: MPI_Init_thread at MPI_THREAD_SERIALIZED (throws std::runtime_error if the
@@ -97,26 +97,26 @@ class FarmMaster {
  public:
   /// Collect every worker's hello. If `rank0_error` is set (rank 0 could not load the study), or a
   /// worker could not load it, holds another study (fingerprint differs) or speaks another protocol,
-  /// stops every worker (they exit with `code`: 2 for bad input) and throws core::InputError naming
-  /// the rank, or rethrows rank 0's own error. Otherwise starts the dispatcher.
+  /// stops every worker and rethrows rank 0's own error, or throws core::InputError naming the
+  /// worker's rank. Otherwise starts the dispatcher.
   FarmMaster(MpiSession& session, const std::string& fingerprint,
              std::exception_ptr rank0_error = nullptr);
-  /// Stops the farm with exit code 1 if stop() was not called (an exception on rank 0).
+  /// Stops the farm if stop() was not called (an exception on rank 0).
   ~FarmMaster();
   FarmMaster(const FarmMaster&) = delete;
   FarmMaster& operator=(const FarmMaster&) = delete;
 
-  /// Evaluate `request` on a free worker slot; blocks until the outcome is back. Thread-safe. A
-  /// request still waiting when the farm stops gets an infeasible outcome saying so.
+  /// Evaluate `request` on a free worker slot; blocks until the outcome is back. Thread-safe. Throws
+  /// std::runtime_error once the farm has stopped (never an outcome the journal would keep).
   search::Outcome evaluate(const EvaluationRequest& request);
   /// evaluate() as a RunOptions::remote hook (valid while this farm lives).
   RemoteEvaluateFn remote();
   /// Worker ranks and their slots (requests evaluated at once) in all.
   int workers() const;
   int slots() const;
-  /// Tell every worker to exit with `exit_code` and join the dispatcher (idempotent). Called once the
-  /// run needs no more evaluations; a worker still evaluating when it gets the stop exits at once.
-  void stop(int exit_code);
+  /// Tell every worker to finish and join the dispatcher (idempotent). Called once the run needs no
+  /// more evaluations; a worker still evaluating when it gets the stop exits at once.
+  void stop();
   FarmStats stats() const;
 
  private:
@@ -130,8 +130,10 @@ class FarmMaster {
 using RequestHandler = std::function<search::Outcome(const EvaluationRequest&)>;
 
 /// A worker rank's side: send the hello (`hello.ok` false: rank 0 will stop the farm), then evaluate
-/// requests on `hello.slots` threads until rank 0 says stop; returns the exit code rank 0 sent. A stop
-/// that arrives while evaluations still run finalises MPI and exits the process with that code.
-int serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler);
+/// requests on `hello.slots` threads until rank 0 says stop. A stop that arrives while evaluations
+/// still run (an error on rank 0) finalises MPI and exits the process with status 0 at once. Workers
+/// leave the job's exit status to rank 0: a worker ending non-zero first would make the launcher kill
+/// rank 0 before it reports why.
+void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler);
 
 }  // namespace fgs::study

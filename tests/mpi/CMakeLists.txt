@@ -12,6 +12,14 @@ if(FGS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
   if(mpiexec_version MATCHES "Open MPI|OpenRTE")
     set(mpiexec_flags "--oversubscribe --allow-run-as-root")
   endif()
+  # The farm with a synthetic handler: concurrent requests, uneven slots, a throwing handler.
+  add_executable(farm_check farm_check.cpp)
+  target_link_libraries(farm_check PRIVATE fgs_study fgs_options Threads::Threads)
+  separate_arguments(mpiexec_flag_list UNIX_COMMAND "${mpiexec_flags}")
+  add_test(NAME MpiFarm.ChecksUnderMpirun
+           COMMAND ${MPIEXEC_EXECUTABLE} ${mpiexec_flag_list} -np 3 $<TARGET_FILE:farm_check>)
+  set_tests_properties(MpiFarm.ChecksUnderMpirun PROPERTIES RESOURCE_LOCK mpi_ranks TIMEOUT 120)
+
   add_executable(test_mpi_run test_mpi_run.cpp)
   target_link_libraries(test_mpi_run PRIVATE fgs_io GTest::gtest_main fgs_options)
   target_compile_definitions(test_mpi_run PRIVATE
@@ -23,6 +31,11 @@ if(FGS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
   # they run one at a time (RESOURCE_LOCK) while ctest -j runs the rest of the suite beside them.
   add_test(NAME MpiRun.Baseline COMMAND test_mpi_run --gtest_filter=MpiRun.Baseline)
   set_tests_properties(MpiRun.Baseline PROPERTIES FIXTURES_SETUP mpi_baseline TIMEOUT 300)
+  foreach(name WorkerWithAnotherStudyStopsTheJob WorkerThatCannotReadTheStudyStopsTheJob
+               BadStudyOnEveryRankIsOneError)
+    add_test(NAME MpiRun.${name} COMMAND test_mpi_run --gtest_filter=MpiRun.${name})
+    set_tests_properties(MpiRun.${name} PROPERTIES RESOURCE_LOCK mpi_ranks TIMEOUT 120)
+  endforeach()
   foreach(name ThreeRanksGiveTheThreadedRun OneRankIsTheThreadedRun KilledWorkerResumesToTheSameFront
                KilledRankZeroResumesToTheSameFront)
     add_test(NAME MpiRun.${name} COMMAND test_mpi_run --gtest_filter=MpiRun.${name})

@@ -83,7 +83,8 @@ TEST(MpiWire, HelloAndStopRoundTrip) {
   EXPECT_TRUE(back->ok);
   EXPECT_EQ(back->slots, 16);
   EXPECT_EQ(back->text, h.text);
-  EXPECT_EQ(wire::decode_stop(wire::encode_stop(2)), 2);
+  EXPECT_TRUE(wire::is_stop(wire::encode_stop()));
+  EXPECT_FALSE(wire::is_stop(wire::encode_stop() + "x"));
 }
 
 TEST(MpiWire, TruncatedOrForeignBuffersAreRejected) {
@@ -101,7 +102,7 @@ TEST(MpiWire, TruncatedOrForeignBuffersAreRejected) {
   EXPECT_FALSE(wire::decode_request(request + "x"));  // trailing bytes
   EXPECT_FALSE(wire::decode_outcome(request));        // another kind of message
   EXPECT_FALSE(wire::decode_request(outcome));
-  EXPECT_FALSE(wire::decode_stop(wire::encode(wire::Hello{})));
+  EXPECT_FALSE(wire::is_stop(wire::encode(wire::Hello{})));
   // A count far beyond the buffer is refused, not allocated.
   std::string huge = request;
   huge[1 + 8 + 4 + 4] = '\xff';

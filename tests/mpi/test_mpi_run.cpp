@@ -220,3 +220,62 @@ TEST(MpiRun, KilledRankZeroResumesToTheSameFront) {
   EXPECT_EQ(records, keys);
   EXPECT_EQ(records, journal_records(kBaseline.string() + ".cache").first);
 }
+
+namespace {
+/// `mpirun` with rank 0 on `rank0_study` and two workers on `worker_study` (MPMD), into `out`.
+int mpmd(const std::string& rank0_study, const std::string& worker_study, const fs::path& out,
+         std::string* err) {
+  fs::create_directories(out.parent_path());
+  const std::string tail = " --threads 1 --out " + out.string();
+  const std::string cmd = std::string(FGS_MPIEXEC) + " " + FGS_MPIEXEC_FLAGS + " -np 1 " + FGS_EXE +
+                          " pareto " + rank0_study + tail + " : -np 2 " + FGS_EXE + " pareto " +
+                          worker_study + tail;
+  const fs::path log = out.string() + ".log";
+  const int code = shell(cmd, log);
+  *err = read(log);
+  return code;
+}
+
+/// The tiny study with `from` replaced by `to`, written with its defect and design into `dir`.
+fs::path edited_study(const fs::path& dir, const std::string& from, const std::string& to) {
+  fs::create_directories(dir);
+  for (const char* f : {"tiny_defect.toml", "tiny_base.toml"})
+    fs::copy_file(kStudy.parent_path() / f, dir / f, fs::copy_options::overwrite_existing);
+  std::string text = read(kStudy);
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  std::ofstream(dir / "tiny_study.toml") << text;
+  return dir / "tiny_study.toml";
+}
+}  // namespace
+
+TEST(MpiRun, WorkerWithAnotherStudyStopsTheJob) {
+  const fs::path dir = kRoot / "other-study";
+  const fs::path other = edited_study(dir, "horizon_days = 30", "horizon_days = 20");
+  std::string err;
+  EXPECT_EQ(mpmd(kStudy.string(), other.string(), dir / "out", &err), 2) << err;
+  EXPECT_NE(err.find("error: MPI rank 1: holds another study"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  EXPECT_FALSE(fs::exists(dir.string() + "/out.cache"));  // nothing evaluated, no journal
+}
+
+TEST(MpiRun, WorkerThatCannotReadTheStudyStopsTheJob) {
+  const fs::path dir = kRoot / "unreadable-study";
+  std::string err;
+  EXPECT_EQ(mpmd(kStudy.string(), (dir / "missing.toml").string(), dir / "out", &err), 2) << err;
+  EXPECT_NE(err.find("error: MPI rank 1: could not load the study"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(MpiRun, BadStudyOnEveryRankIsOneError) {
+  const fs::path dir = kRoot / "bad-study";
+  const fs::path bad = edited_study(dir, "name = \"ingrowth\"", "name = \"bone_volume\"");
+  std::string err;
+  EXPECT_EQ(mpmd(bad.string(), bad.string(), dir / "out", &err), 2) << err;
+  // Rank 0's own message, once; the workers stay silent.
+  const auto first = err.find("objectives[0].name");
+  EXPECT_NE(first, std::string::npos) << err;
+  EXPECT_EQ(err.find("objectives[0].name", first + 1), std::string::npos) << err;
+  EXPECT_EQ(err.find("MPI rank"), std::string::npos) << err;
+}
