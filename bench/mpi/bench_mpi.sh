@@ -3,8 +3,10 @@
 # then the simulation of 16, 64 and 256 workers from a history.csv (default: the tiny test study's,
 # run here first if missing).
 #   bench/mpi/bench_mpi.sh [history.csv]        after scripts/build.sh (a build with MPI)
-# Environment: EVALS (200), COST_MS (50), MODE (sleep | spin), CHAINS (the history's study's
-# [pareto] chains, 2) for the replay, and the default study's batch sizes for the simulated plans.
+# Environment: EVALS (200), COST_MS (50), MODE (sleep | spin); for the simulation CHAINS (the history's
+# study's [pareto] chains, 2), OVERHEAD_MS (4, as measured above) and MEAN_S (rescale the history's
+# times to this mean, e.g. CPU s per evaluation when it was measured on a loaded machine); the
+# simulated plans use the default study's batch sizes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
@@ -31,6 +33,6 @@ if [ -z "$history" ]; then
 fi
 echo "## simulated farm from $history"
 build/bench/mpi/simulate_farm "$history" --chains "${CHAINS:-2}" --workers 16,64,256 \
-  --overhead-ms "${OVERHEAD_MS:-2}" --initial 7 --anchor-evals 6 --subproblems 6 --sweep-evals 5 \
-  --plan-chains 2
+  --overhead-ms "${OVERHEAD_MS:-4}" ${MEAN_S:+--mean-s "$MEAN_S"} --initial 7 --anchor-evals 6 \
+  --subproblems 6 --sweep-evals 5 --plan-chains 2
 echo "uptime:$(uptime)"

@@ -11,6 +11,7 @@
 // Reported per evaluation: the round trip seen by rank 0 minus the worker's own evaluation time
 // (queueing, transfer and the polling latency of both sides), and the throughput loss
 // wall * slots / evals - cost. Both are the farm's overhead; the first excludes a slow start.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -99,12 +100,15 @@ double drive(int threads, long evals, const std::function<search::Outcome(const 
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
+/// One line; `per_eval_ms` < 0: no farm (one rank), so no round trip.
 void report(int ranks, int slots, const Options& o, double wall, double per_eval_ms) {
   const double loss_ms = (wall * slots / o.evals) * 1e3 - o.cost_ms;
+  char round_trip[32] = "-";
+  if (per_eval_ms >= 0) std::snprintf(round_trip, sizeof round_trip, "%.3f ms", per_eval_ms);
   std::printf("ranks %d  slots %d  evals %ld  cost %.1f ms (%s)  wall %.3f s  ideal %.3f s  "
-              "overhead/eval: round trip %.3f ms, throughput %.3f ms  (%.3f %% of a 10 s evaluation)\n",
+              "overhead/eval: round trip %s, throughput %.3f ms  (%.3f %% of a 10 s evaluation)\n",
               ranks, slots, o.evals, o.cost_ms, o.spin ? "spin" : "sleep", wall,
-              o.evals * o.cost_ms / 1e3 / slots, per_eval_ms, loss_ms,
+              o.evals * o.cost_ms / 1e3 / slots, round_trip, loss_ms,
               100.0 * std::max(per_eval_ms, loss_ms) / 10000.0);
 }
 
@@ -115,13 +119,13 @@ int main(int argc, char** argv) {
   if (!study::mpi_available() || !study::detect_mpi_launch().launched) {
     // One rank: the requester threads evaluate themselves.
     const double wall = drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
-    report(1, o.slots, o, wall, 0.0);
+    report(1, o.slots, o, wall, -1.0);
     return 0;
   }
   study::MpiSession session;
   if (session.size() == 1) {
     const double wall = drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
-    report(1, o.slots, o, wall, 0.0);
+    report(1, o.slots, o, wall, -1.0);
     return 0;
   }
   if (session.rank() != 0) {

@@ -9,6 +9,8 @@
 // c runs sub-problems c*K/C .. (c+1)*K/C - 1), a barrier between the three phases. A record served
 // from the cache costs nothing; every fresh evaluation costs its time plus --overhead-ms (the farm's
 // per-evaluation overhead, bench_mpi_farm). Workers take the oldest ready evaluation (dynamic).
+// --mean-s rescales the measured times to that mean (their spread kept), e.g. to CPU seconds per
+// evaluation on an idle core when the history was measured on a loaded machine.
 //
 // Schedules simulated:
 //   replay         the history itself (its own times and cache hits); also the simulated time at
@@ -127,7 +129,7 @@ std::vector<int> parse_ints(const std::string& text) {
 [[noreturn]] void usage(const std::string& what) {
   std::fprintf(stderr,
                "simulate_farm: %s\nusage: simulate_farm history.csv [--chains C] [--workers 16,64,256] "
-               "[--overhead-ms MS] [--sense max,min] [--initial N] [--anchor-evals E] [--subproblems K] "
+               "[--overhead-ms MS] [--mean-s S] [--sense max,min] [--initial N] [--anchor-evals E] [--subproblems K] "
                "[--plan-chains C] [--sweep-evals E] [--rounds R] [--replicates N] [--seed S]\n",
                what.c_str());
   std::exit(2);
@@ -141,7 +143,7 @@ int main(int argc, char** argv) {
   int chains = 2, plan_chains = 2, initial = 7, anchor_evals = 6, subproblems = 6, sweep_evals = 5, rounds = 4;
   int replicates = 200;
   unsigned seed = 1;
-  double overhead = 0;
+  double overhead = 0, mean_s = 0;
   std::vector<int> workers = {16, 64, 256};
   std::string sense = "max,min";
   for (int i = 2; i < argc; i += 2) {
@@ -151,6 +153,7 @@ int main(int argc, char** argv) {
     if (a == "--chains") chains = std::atoi(v.c_str());
     else if (a == "--plan-chains") plan_chains = std::atoi(v.c_str());
     else if (a == "--workers") workers = parse_ints(v);
+    else if (a == "--mean-s") mean_s = std::atof(v.c_str());
     else if (a == "--overhead-ms") overhead = std::atof(v.c_str()) / 1e3;
     else if (a == "--sense") sense = v;
     else if (a == "--initial") initial = std::atoi(v.c_str());
@@ -204,7 +207,15 @@ int main(int argc, char** argv) {
     recs.push_back(rec);
   }
   if (times.empty()) usage(path + ": no fresh evaluations (every record came from the cache)");
-  const double mean = std::accumulate(times.begin(), times.end(), 0.0) / times.size();
+  double mean = std::accumulate(times.begin(), times.end(), 0.0) / times.size();
+  if (mean_s > 0) {
+    // Keep the distribution's shape, rescaled to the given mean (e.g. CPU seconds on an idle core
+    // when the history's wall times were measured on a loaded machine).
+    std::printf("times rescaled by %.4f: measured mean %.2f s -> %.2f s\n", mean_s / mean, mean, mean_s);
+    for (auto& x : times) x *= mean_s / mean;
+    for (auto& r : recs) r.e.cost *= mean_s / mean;
+    mean = mean_s;
+  }
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
   std::printf("history %s: %zu records, %zu fresh; time per evaluation mean %.2f s, min %.2f, median "
