@@ -1,4 +1,5 @@
-// Scheduling overhead of the MPI farm (study/mpi_farm.hpp) with a synthetic evaluation of known cost.
+// Scheduling overhead of the MPI farm (study/mpi_farm.hpp) with a synthetic evaluation of known
+// cost.
 //
 //   mpirun -np 3 build/bench/mpi/bench_mpi_farm --evals 200 --cost-ms 50 --slots 1
 //   build/bench/mpi/bench_mpi_farm --evals 200 --cost-ms 50 --slots 2      one rank: threads only
@@ -49,14 +50,19 @@ Options parse(int argc, char** argv) {
     const std::string a = argv[i];
     if (i + 1 >= argc) usage(("missing value of " + a).c_str());
     const char* v = argv[++i];
-    if (a == "--evals") o.evals = std::atol(v);
-    else if (a == "--cost-ms") o.cost_ms = std::atof(v);
-    else if (a == "--slots") o.slots = std::atoi(v);
+    if (a == "--evals")
+      o.evals = std::atol(v);
+    else if (a == "--cost-ms")
+      o.cost_ms = std::atof(v);
+    else if (a == "--slots")
+      o.slots = std::atoi(v);
     else if (a == "--mode" && (std::strcmp(v, "sleep") == 0 || std::strcmp(v, "spin") == 0))
       o.spin = std::strcmp(v, "spin") == 0;
-    else usage(("unknown option or value: " + a + " " + v).c_str());
+    else
+      usage(("unknown option or value: " + a + " " + v).c_str());
   }
-  if (o.evals < 1 || !(o.cost_ms >= 0) || o.slots < 1) usage("--evals >= 1, --cost-ms >= 0, --slots >= 1");
+  if (o.evals < 1 || !(o.cost_ms >= 0) || o.slots < 1)
+    usage("--evals >= 1, --cost-ms >= 0, --slots >= 1");
   return o;
 }
 
@@ -78,7 +84,8 @@ search::Outcome synthetic(const study::EvaluationRequest& r, const Options& o) {
 
 /// Keep `threads` requesters busy until `evals` evaluations are back; returns the wall time [s] and
 /// checks every outcome.
-double drive(int threads, long evals, const std::function<search::Outcome(const study::EvaluationRequest&)>& eval) {
+double drive(int threads, long evals,
+             const std::function<search::Outcome(const study::EvaluationRequest&)>& eval) {
   std::atomic<long> next{0}, wrong{0};
   const auto start = Clock::now();
   std::vector<std::thread> pool;
@@ -105,11 +112,12 @@ void report(int ranks, int slots, const Options& o, double wall, double per_eval
   const double loss_ms = (wall * slots / o.evals) * 1e3 - o.cost_ms;
   char round_trip[32] = "-";
   if (per_eval_ms >= 0) std::snprintf(round_trip, sizeof round_trip, "%.3f ms", per_eval_ms);
-  std::printf("ranks %d  slots %d  evals %ld  cost %.1f ms (%s)  wall %.3f s  ideal %.3f s  "
-              "overhead/eval: round trip %s, throughput %.3f ms  (%.3f %% of a 10 s evaluation)\n",
-              ranks, slots, o.evals, o.cost_ms, o.spin ? "spin" : "sleep", wall,
-              o.evals * o.cost_ms / 1e3 / slots, round_trip, loss_ms,
-              100.0 * std::max(per_eval_ms, loss_ms) / 10000.0);
+  std::printf(
+      "ranks %d  slots %d  evals %ld  cost %.1f ms (%s)  wall %.3f s  ideal %.3f s  "
+      "overhead/eval: round trip %s, throughput %.3f ms  (%.3f %% of a 10 s evaluation)\n",
+      ranks, slots, o.evals, o.cost_ms, o.spin ? "spin" : "sleep", wall,
+      o.evals * o.cost_ms / 1e3 / slots, round_trip, loss_ms,
+      100.0 * std::max(per_eval_ms, loss_ms) / 10000.0);
 }
 
 }  // namespace
@@ -118,13 +126,15 @@ int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
   if (!study::mpi_available() || !study::detect_mpi_launch().launched) {
     // One rank: the requester threads evaluate themselves.
-    const double wall = drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
+    const double wall =
+        drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
     report(1, o.slots, o, wall, -1.0);
     return 0;
   }
   study::MpiSession session;
   if (session.size() == 1) {
-    const double wall = drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
+    const double wall =
+        drive(o.slots, o.evals, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
     report(1, o.slots, o, wall, -1.0);
     return 0;
   }
@@ -133,11 +143,13 @@ int main(int argc, char** argv) {
     hello.ok = true;
     hello.slots = o.slots;
     hello.text = "bench";
-    study::serve_farm(session, hello, [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
+    study::serve_farm(session, hello,
+                      [&](const study::EvaluationRequest& r) { return synthetic(r, o); });
     return 0;
   }
   study::FarmMaster farm(session, "bench");
-  const double wall = drive(farm.slots(), o.evals, [&](const study::EvaluationRequest& r) { return farm.evaluate(r); });
+  const double wall = drive(farm.slots(), o.evals,
+                            [&](const study::EvaluationRequest& r) { return farm.evaluate(r); });
   const study::FarmStats s = farm.stats();
   farm.stop();
   report(session.size(), farm.slots(), o, wall, (s.round_trip_s - s.worker_s) / s.requests * 1e3);

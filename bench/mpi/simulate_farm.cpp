@@ -3,12 +3,13 @@
 //   build/bench/mpi/simulate_farm results/run/history.csv --chains 2 --workers 16,64,256
 //
 // The history (a run folder's history.csv) gives the per-evaluation times (time_s of its fresh
-// records) and, for the replay, the run's own schedule (--chains: that study's [pareto] chains). The search's concurrency is what the
-// ε-constraint driver allows (src/search/pareto.cpp): the initial Latin hypercube all at once, then
-// the two anchors as two sequential streams, then `chains` sequential chains of sub-problems (chain
-// c runs sub-problems c*K/C .. (c+1)*K/C - 1), a barrier between the three phases. A record served
-// from the cache costs nothing; every fresh evaluation costs its time plus --overhead-ms (the farm's
-// per-evaluation overhead, bench_mpi_farm). Workers take the oldest ready evaluation (dynamic).
+// records) and, for the replay, the run's own schedule (--chains: that study's [pareto] chains).
+// The search's concurrency is what the ε-constraint driver allows (src/search/pareto.cpp): the
+// initial Latin hypercube all at once, then the two anchors as two sequential streams, then
+// `chains` sequential chains of sub-problems (chain c runs sub-problems c*K/C .. (c+1)*K/C - 1), a
+// barrier between the three phases. A record served from the cache costs nothing; every fresh
+// evaluation costs its time plus --overhead-ms (the farm's per-evaluation overhead,
+// bench_mpi_farm). Workers take the oldest ready evaluation (dynamic).
 // --mean-s rescales the measured times to that mean (their spread kept), e.g. to CPU seconds per
 // evaluation on an idle core when the history was measured on a loaded machine.
 //
@@ -50,8 +51,8 @@ struct Eval {
   bool feasible = false;
   std::array<double, 2> f{0, 0};  ///< minimised form
 };
-using Stream = std::vector<Eval>;          ///< evaluated one after the other
-using Phase = std::vector<Stream>;         ///< streams run concurrently; a barrier after the phase
+using Stream = std::vector<Eval>;   ///< evaluated one after the other
+using Phase = std::vector<Stream>;  ///< streams run concurrently; a barrier after the phase
 using Schedule = std::vector<Phase>;
 
 struct Result {
@@ -127,11 +128,13 @@ std::vector<int> parse_ints(const std::string& text) {
 }
 
 [[noreturn]] void usage(const std::string& what) {
-  std::fprintf(stderr,
-               "simulate_farm: %s\nusage: simulate_farm history.csv [--chains C] [--workers 16,64,256] "
-               "[--overhead-ms MS] [--mean-s S] [--sense max,min] [--initial N] [--anchor-evals E] [--subproblems K] "
-               "[--plan-chains C] [--sweep-evals E] [--rounds R] [--replicates N] [--seed S]\n",
-               what.c_str());
+  std::fprintf(
+      stderr,
+      "simulate_farm: %s\nusage: simulate_farm history.csv [--chains C] [--workers 16,64,256] "
+      "[--overhead-ms MS] [--mean-s S] [--sense max,min] [--initial N] [--anchor-evals E] "
+      "[--subproblems K] "
+      "[--plan-chains C] [--sweep-evals E] [--rounds R] [--replicates N] [--seed S]\n",
+      what.c_str());
   std::exit(2);
 }
 
@@ -140,7 +143,8 @@ std::vector<int> parse_ints(const std::string& text) {
 int main(int argc, char** argv) {
   if (argc < 2) usage("no history");
   const std::string path = argv[1];
-  int chains = 2, plan_chains = 2, initial = 7, anchor_evals = 6, subproblems = 6, sweep_evals = 5, rounds = 4;
+  int chains = 2, plan_chains = 2, initial = 7, anchor_evals = 6, subproblems = 6, sweep_evals = 5,
+      rounds = 4;
   int replicates = 200;
   unsigned seed = 1;
   double overhead = 0, mean_s = 0;
@@ -150,22 +154,37 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (i + 1 >= argc) usage("missing value of " + a);
     const std::string v = argv[i + 1];
-    if (a == "--chains") chains = std::atoi(v.c_str());
-    else if (a == "--plan-chains") plan_chains = std::atoi(v.c_str());
-    else if (a == "--workers") workers = parse_ints(v);
-    else if (a == "--mean-s") mean_s = std::atof(v.c_str());
-    else if (a == "--overhead-ms") overhead = std::atof(v.c_str()) / 1e3;
-    else if (a == "--sense") sense = v;
-    else if (a == "--initial") initial = std::atoi(v.c_str());
-    else if (a == "--anchor-evals") anchor_evals = std::atoi(v.c_str());
-    else if (a == "--subproblems") subproblems = std::atoi(v.c_str());
-    else if (a == "--sweep-evals") sweep_evals = std::atoi(v.c_str());
-    else if (a == "--rounds") rounds = std::atoi(v.c_str());
-    else if (a == "--replicates") replicates = std::atoi(v.c_str());
-    else if (a == "--seed") seed = static_cast<unsigned>(std::atol(v.c_str()));
-    else usage("unknown option " + a);
+    if (a == "--chains")
+      chains = std::atoi(v.c_str());
+    else if (a == "--plan-chains")
+      plan_chains = std::atoi(v.c_str());
+    else if (a == "--workers")
+      workers = parse_ints(v);
+    else if (a == "--mean-s")
+      mean_s = std::atof(v.c_str());
+    else if (a == "--overhead-ms")
+      overhead = std::atof(v.c_str()) / 1e3;
+    else if (a == "--sense")
+      sense = v;
+    else if (a == "--initial")
+      initial = std::atoi(v.c_str());
+    else if (a == "--anchor-evals")
+      anchor_evals = std::atoi(v.c_str());
+    else if (a == "--subproblems")
+      subproblems = std::atoi(v.c_str());
+    else if (a == "--sweep-evals")
+      sweep_evals = std::atoi(v.c_str());
+    else if (a == "--rounds")
+      rounds = std::atoi(v.c_str());
+    else if (a == "--replicates")
+      replicates = std::atoi(v.c_str());
+    else if (a == "--seed")
+      seed = static_cast<unsigned>(std::atol(v.c_str()));
+    else
+      usage("unknown option " + a);
   }
-  if (chains < 1 || plan_chains < 1 || workers.empty() || std::any_of(workers.begin(), workers.end(), [](int w) { return w < 1; }))
+  if (chains < 1 || plan_chains < 1 || workers.empty() ||
+      std::any_of(workers.begin(), workers.end(), [](int w) { return w < 1; }))
     usage("--chains >= 1 and --workers >= 1");
   if (sense != "max,min" && sense != "min,max" && sense != "min,min" && sense != "max,max")
     usage("--sense: two of max / min, comma-separated");
@@ -201,7 +220,8 @@ int main(int argc, char** argv) {
     const bool cached = r[c_cached] == "1";
     rec.e.cost = cached ? 0 : std::atof(r[c_time].c_str());
     rec.e.feasible = r[c_feasible] == "1";
-    if (rec.e.feasible) rec.e.f = {s0 * std::atof(r[c_f0].c_str()), s1 * std::atof(r[c_f1].c_str())};
+    if (rec.e.feasible)
+      rec.e.f = {s0 * std::atof(r[c_f0].c_str()), s1 * std::atof(r[c_f1].c_str())};
     if (!cached) times.push_back(rec.e.cost);
     max_task = std::max(max_task, rec.task);
     recs.push_back(rec);
@@ -211,17 +231,19 @@ int main(int argc, char** argv) {
   if (mean_s > 0) {
     // Keep the distribution's shape, rescaled to the given mean (e.g. CPU seconds on an idle core
     // when the history's wall times were measured on a loaded machine).
-    std::printf("times rescaled by %.4f: measured mean %.2f s -> %.2f s\n", mean_s / mean, mean, mean_s);
+    std::printf("times rescaled by %.4f: measured mean %.2f s -> %.2f s\n", mean_s / mean, mean,
+                mean_s);
     for (auto& x : times) x *= mean_s / mean;
     for (auto& r : recs) r.e.cost *= mean_s / mean;
     mean = mean_s;
   }
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
-  std::printf("history %s: %zu records, %zu fresh; time per evaluation mean %.2f s, min %.2f, median "
-              "%.2f, max %.2f s; overhead %.1f ms per evaluation\n",
-              path.c_str(), recs.size(), times.size(), mean, sorted.front(), sorted[sorted.size() / 2],
-              sorted.back(), overhead * 1e3);
+  std::printf(
+      "history %s: %zu records, %zu fresh; time per evaluation mean %.2f s, min %.2f, median "
+      "%.2f, max %.2f s; overhead %.1f ms per evaluation\n",
+      path.c_str(), recs.size(), times.size(), mean, sorted.front(), sorted[sorted.size() / 2],
+      sorted.back(), overhead * 1e3);
 
   // The replay: the run's own schedule.
   {
@@ -231,8 +253,10 @@ int main(int argc, char** argv) {
     s[1].resize(2);
     s[2].resize(C);
     for (const Rec& r : recs) {
-      if (r.task == -3) s[0].push_back({r.e});
-      else if (r.task == -1 || r.task == -2) s[1][-1 - r.task].push_back(r.e);
+      if (r.task == -3)
+        s[0].push_back({r.e});
+      else if (r.task == -1 || r.task == -2)
+        s[1][-1 - r.task].push_back(r.e);
       else if (r.task >= 0) {
         int c = 0;
         while (c + 1 < C && (c + 1) * K / C <= r.task) ++c;
@@ -256,10 +280,12 @@ int main(int argc, char** argv) {
         if (!(norm.nadir[i] > norm.ideal[i])) norm.nadir[i] = norm.ideal[i] + 1;
     }
     const double hv_final = hypervolume(all, norm);
-    std::printf("\nreplay (K = %d sub-problems in %d chains, final hypervolume %.4f of the run's own front)\n",
-                K, C, hv_final);
-    std::printf("%8s %12s %10s %12s %12s %12s %12s\n", "workers", "makespan s", "/ mean", "utilisation",
-                "90% HV s", "99% HV s", "100% HV s");
+    std::printf(
+        "\nreplay (K = %d sub-problems in %d chains, final hypervolume %.4f of the run's own "
+        "front)\n",
+        K, C, hv_final);
+    std::printf("%8s %12s %10s %12s %12s %12s %12s\n", "workers", "makespan s", "/ mean",
+                "utilisation", "90% HV s", "99% HV s", "100% HV s");
     std::vector<int> ws = workers;
     ws.insert(ws.begin(), {1, 2});
     for (int w : ws) {
@@ -275,8 +301,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < 3; ++k)
           if (std::isnan(at[k]) && hv >= levels[k] * hv_final) at[k] = t;
       }
-      std::printf("%8d %12.1f %10.2f %11.1f%% %12.1f %12.1f %12.1f\n", w, r.makespan, r.makespan / mean,
-                  100.0 * r.busy / (w * r.makespan), at[0], at[1], at[2]);
+      std::printf("%8d %12.1f %10.2f %11.1f%% %12.1f %12.1f %12.1f\n", w, r.makespan,
+                  r.makespan / mean, 100.0 * r.busy / (w * r.makespan), at[0], at[1], at[2]);
     }
   }
 

@@ -10,8 +10,9 @@
 // rerun or an interrupted run re-evaluates nothing), 4 the best design re-evaluated at the final
 // fidelity, 5 history.csv, best.csv, designs/best_00.toml, summary.json, manifest.json.
 //
-// On a cluster (`mpirun -np N fgscaffold search|pareto study.toml`, or `--mpi`): rank 0 runs the study
-// and keeps the cache, the other ranks evaluate its requests (study/mpi_farm.hpp, docs/cluster.md).
+// On a cluster (`mpirun -np N fgscaffold search|pareto study.toml`, or `--mpi`): rank 0 runs the
+// study and keeps the cache, the other ranks evaluate its requests (study/mpi_farm.hpp and
+// docs/cluster.md).
 #include <omp.h>
 
 #include <algorithm>
@@ -97,7 +98,8 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
     // Every evaluation goes to the farm; enough threads here that the farm's slots, not this rank's
     // threads, bound the search's concurrent requests (the result depends on neither).
     o.remote = farm->remote();
-    o.threads = std::max(common.threads > 0 ? common.threads : omp_get_max_threads(), farm->slots());
+    const int own = common.threads > 0 ? common.threads : omp_get_max_threads();
+    o.threads = std::max(own, farm->slots());
     progress(common,
              common.subcommand + " MPI: " + std::to_string(farm->workers()) + " worker ranks, " +
                  std::to_string(farm->slots()) + " evaluation slots, up to " +
@@ -184,7 +186,7 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
     if (launch.size > 1 || launch.rank > 0)
       throw core::InputError("", "", "",
                              "started by an MPI launcher (" + launch.variable +
-                                 ") but this build has no MPI: every rank would run the whole study");
+                                 ") but this build has no MPI: each rank would run the study");
   } else if (mpi || launch.launched) {
     return run_on_farm(common, pareto, cache_option, no_final);
   }

@@ -9,8 +9,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
-#include <list>
 #include <future>
+#include <list>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -43,15 +43,16 @@ MpiLaunch detect_mpi_launch(const std::function<const char*(const char*)>& geten
     return end != text && *end == '\0' && v >= 0 && v < (1L << 30) ? static_cast<int>(v) : -1;
   };
   for (const auto& [size_var, rank_var] :
-       {std::pair{"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"}, std::pair{"PMI_SIZE", "PMI_RANK"},
-        std::pair{"", "PMIX_RANK"}}) {
+       {std::pair{"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"},
+        std::pair{"PMI_SIZE", "PMI_RANK"}, std::pair{"", "PMIX_RANK"}}) {
     const char* size = *size_var ? getenv(size_var) : nullptr;
     const char* rank = getenv(rank_var);
     if (!size && !rank) continue;
     launch.launched = true;
     if (size && number(size) >= 0) launch.size = number(size);
     if (rank && number(rank) >= 0) launch.rank = number(rank);
-    launch.variable = size ? std::string(size_var) + "=" + size : std::string(rank_var) + "=" + rank;
+    launch.variable =
+        size ? std::string(size_var) + "=" + size : std::string(rank_var) + "=" + rank;
     break;
   }
   return launch;
@@ -76,7 +77,7 @@ std::string study_fingerprint(const Study& study) {
   return core::stable_hash128(f.text());
 }
 
-// ---------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Wire format: a kind byte, then fixed-size fields in host byte order and length-prefixed strings.
 
 namespace wire {
@@ -184,7 +185,8 @@ std::string encode(std::uint64_t id, const EvaluationRequest& request) {
       .take();
 }
 
-std::optional<std::pair<std::uint64_t, EvaluationRequest>> decode_request(const std::string& bytes) {
+std::optional<std::pair<std::uint64_t, EvaluationRequest>> decode_request(
+    const std::string& bytes) {
   Reader r(bytes, kRequestKind);
   const auto id = r.get<std::uint64_t>();
   EvaluationRequest request;
@@ -225,6 +227,8 @@ bool is_stop(const std::string& bytes) { return Reader(bytes, kStopKind).complet
 
 }  // namespace wire
 
+#ifdef FGS_HAVE_MPI
+
 namespace {
 
 /// An infeasible outcome with `reason`.
@@ -249,12 +253,6 @@ class Backoff {
  private:
   std::chrono::microseconds delay_{20};
 };
-
-}  // namespace
-
-#ifdef FGS_HAVE_MPI
-
-namespace {
 
 enum Tag : int { kHelloTag = 1, kRequestTag = 2, kOutcomeTag = 3, kStopTag = 4 };
 
@@ -285,7 +283,8 @@ std::string receive_from(int source, int tag, MPI_Status* status) {
 }
 
 std::exception_ptr stopped_error() {
-  return std::make_exception_ptr(std::runtime_error("the MPI farm was asked for an evaluation after it stopped"));
+  return std::make_exception_ptr(
+      std::runtime_error("the MPI farm was asked for an evaluation after it stopped"));
 }
 
 [[noreturn]] void protocol_failure(const std::string& what) {
@@ -323,7 +322,7 @@ void MpiSession::abort(int code) {
   std::_Exit(code);
 }
 
-// ---------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Rank 0.
 
 struct FarmMaster::Impl {
@@ -398,10 +397,13 @@ struct FarmMaster::Impl {
         if (!flag) break;
         const std::string bytes = receive(status);
         auto decoded = wire::decode_outcome(bytes);
-        if (!decoded) protocol_failure("rank " + std::to_string(status.MPI_SOURCE) + " sent a malformed outcome");
+        if (!decoded)
+          protocol_failure("rank " + std::to_string(status.MPI_SOURCE) +
+                           " sent a malformed outcome");
         auto it = in_flight.find(decoded->first);
         if (it == in_flight.end() || it->second.first != status.MPI_SOURCE)
-          protocol_failure("rank " + std::to_string(status.MPI_SOURCE) + " answered a request it was not sent");
+          protocol_failure("rank " + std::to_string(status.MPI_SOURCE) +
+                           " answered a request it was not sent");
         ++free_slots[status.MPI_SOURCE];
         std::unique_ptr<Job> job = std::move(it->second.second);
         in_flight.erase(it);
@@ -438,8 +440,9 @@ FarmMaster::FarmMaster(MpiSession& session, const std::string& fingerprint,
       else if (!hello->ok)
         problem = "could not load the study: " + hello->text;
       else if (hello->text != fingerprint)
-        problem = "holds another study than rank 0 (its study, defect or design files differ: every "
-                  "rank must read the same files)";
+        problem =
+            "holds another study than rank 0 (its study, defect or design files differ: every "
+            "rank must read the same files)";
       else if (hello->slots < 1)
         problem = "offers no evaluation slots";
     }
@@ -503,7 +506,7 @@ FarmStats FarmMaster::stats() const {
   return impl_->stats;
 }
 
-// ---------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Worker ranks.
 
 void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler) {
@@ -552,7 +555,8 @@ void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHand
           out = failed("evaluation failed on " + rank_name + ": unknown exception");
         }
         if (out.time_s <= 0)
-          out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          out.time_s =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         std::string bytes = wire::encode(job.id, out);
         {
           std::lock_guard lock(mutex);
@@ -563,7 +567,8 @@ void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHand
     });
 
   // The main thread makes every MPI call: requests in, outcomes out, until the stop.
-  std::list<std::pair<MPI_Request, std::string>> sending;  // outcomes on their way (stable addresses)
+  std::list<std::pair<MPI_Request, std::string>>
+      sending;  // outcomes on their way (stable addresses)
   Backoff backoff;
   while (true) {
     bool active = false;

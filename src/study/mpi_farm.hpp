@@ -5,10 +5,10 @@
 /// every MPI call there (MPI_THREAD_SERIALIZED); the search's threads only queue requests and wait.
 /// Scheduling is dynamic: a request goes to a free slot as soon as there is one, in arrival order.
 ///
-/// Messages are small byte buffers (MPI_BYTE) in the host's byte order: every rank must run the same
-/// build on the same architecture, which the workers' hello (protocol version and study fingerprint)
-/// checks. Without MPI at build time (FGS_HAVE_MPI undefined) everything here but the wire format,
-/// the launch detection and the fingerprint throws "this build has no MPI".
+/// Messages are small byte buffers (MPI_BYTE) in the host's byte order: every rank must run the
+/// same build on the same architecture, which the workers' hello (protocol version and study
+/// fingerprint) checks. Without MPI at build time (FGS_HAVE_MPI undefined) everything here but the
+/// wire format, the launch detection and the fingerprint throws "this build has no MPI".
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -43,8 +43,8 @@ MpiLaunch detect_mpi_launch();
 /// variables and reference designs. Workers must hold the study rank 0 holds.
 std::string study_fingerprint(const Study& study);
 
-/// Wire format of the farm's messages (exposed for tests). Decoders return nullopt for a buffer that
-/// is not a complete message of their kind.
+/// Wire format of the farm's messages (exposed for tests). Decoders return nullopt for a buffer
+/// that is not a complete message of their kind.
 namespace wire {
 inline constexpr std::uint32_t kProtocol = 1;  ///< changed with any change of the format below
 /// A worker's announcement: whether it could load the study, its fingerprint (or the error), and
@@ -87,18 +87,18 @@ class MpiSession {
 
 /// Counters of rank 0's side of a farm.
 struct FarmStats {
-  long requests = 0;             ///< requests answered
-  double round_trip_s = 0;       ///< sum over requests of queueing + transfer + evaluation [s]
-  double worker_s = 0;           ///< sum of the workers' own evaluation times (Outcome::time_s) [s]
+  long requests = 0;        ///< requests answered
+  double round_trip_s = 0;  ///< sum over requests of queueing + transfer + evaluation [s]
+  double worker_s = 0;      ///< sum of the workers' own evaluation times (Outcome::time_s) [s]
 };
 
 /// Rank 0's side: the handshake with every worker, the dispatcher thread, the stop.
 class FarmMaster {
  public:
   /// Collect every worker's hello. If `rank0_error` is set (rank 0 could not load the study), or a
-  /// worker could not load it, holds another study (fingerprint differs) or speaks another protocol,
-  /// stops every worker and rethrows rank 0's own error, or throws core::InputError naming the
-  /// worker's rank. Otherwise starts the dispatcher.
+  /// worker could not load it, holds another study (fingerprint differs) or speaks another
+  /// protocol, stops every worker and rethrows rank 0's own error, or throws core::InputError
+  /// naming the worker's rank. Otherwise starts the dispatcher.
   FarmMaster(MpiSession& session, const std::string& fingerprint,
              std::exception_ptr rank0_error = nullptr);
   /// Stops the farm if stop() was not called (an exception on rank 0).
@@ -106,8 +106,8 @@ class FarmMaster {
   FarmMaster(const FarmMaster&) = delete;
   FarmMaster& operator=(const FarmMaster&) = delete;
 
-  /// Evaluate `request` on a free worker slot; blocks until the outcome is back. Thread-safe. Throws
-  /// std::runtime_error once the farm has stopped (never an outcome the journal would keep).
+  /// Evaluate `request` on a free worker slot; blocks until the outcome is back. Thread-safe.
+  /// Throws std::runtime_error once the farm has stopped (never an outcome the journal would keep).
   search::Outcome evaluate(const EvaluationRequest& request);
   /// evaluate() as a RunOptions::remote hook (valid while this farm lives).
   RemoteEvaluateFn remote();
@@ -124,16 +124,17 @@ class FarmMaster {
   std::unique_ptr<Impl> impl_;
 };
 
-/// What a worker does with a request (study::serve_request in fgscaffold, a stand-in in benchmarks).
-/// Called from the worker's slot threads at once; an exception becomes an infeasible outcome with
-/// the reason.
+/// What a worker does with a request (study::serve_request in fgscaffold, a stand-in in
+/// benchmarks). Called from the worker's slot threads at once; an exception becomes an infeasible
+/// outcome with the reason.
 using RequestHandler = std::function<search::Outcome(const EvaluationRequest&)>;
 
-/// A worker rank's side: send the hello (`hello.ok` false: rank 0 will stop the farm), then evaluate
-/// requests on `hello.slots` threads until rank 0 says stop. A stop that arrives while evaluations
-/// still run (an error on rank 0) finalises MPI and exits the process with status 0 at once. Workers
-/// leave the job's exit status to rank 0: a worker ending non-zero first would make the launcher kill
-/// rank 0 before it reports why.
+/// A worker rank's side: send the hello (`hello.ok` false: rank 0 will stop the farm), then
+/// evaluate requests on `hello.slots` threads (one OpenMP thread each, as evaluations nest in the
+/// threaded run) until rank 0 says stop. A stop that arrives while evaluations still run (an error
+/// on rank 0) finalises MPI and exits the process with status 0 at once. Workers leave the job's
+/// exit status to rank 0: a worker ending non-zero first would make the launcher kill rank 0
+/// before it reports why.
 void serve_farm(MpiSession& session, const wire::Hello& hello, const RequestHandler& handler);
 
 }  // namespace fgs::study

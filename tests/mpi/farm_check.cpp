@@ -1,5 +1,5 @@
-// The farm itself under mpirun (-np 3), with a synthetic handler: rank r offers r slots; rank 0 asks
-// from 8 threads at once; every outcome must be the one of its own request (no mix-up between
+// The farm itself under mpirun (-np 3), with a synthetic handler: rank r offers r slots; rank 0
+// asks from 8 threads at once; every outcome must be the one of its own request (no mix-up between
 // concurrent requests, slots and ranks), a handler that throws must give an infeasible outcome with
 // the reason (the job goes on), and a stopped farm must refuse further requests. Exit status 0 when
 // every check holds (ctest: MpiFarm.ChecksUnderMpirun).
@@ -80,7 +80,8 @@ int main() {
         if (i % 7 == 3) {
           if (out.ok || out.reason.find("evaluation failed on rank") == std::string::npos ||
               out.reason.find("synthetic failure " + std::to_string(i)) == std::string::npos)
-            fail("request " + std::to_string(i) + ": no infeasible outcome with the reason: " + out.reason);
+            fail("request " + std::to_string(i) +
+                 ": no infeasible outcome with the reason: " + out.reason);
           continue;
         }
         if (!out.ok || out.objectives.size() != 2 || out.objectives[0] != 2.0 * i ||

@@ -43,7 +43,8 @@ TEST(MpiWire, RequestRoundTripKeepsEveryBit) {
   EXPECT_EQ(back->second.fidelity, 1);
   EXPECT_EQ(back->second.reference, -1);
   ASSERT_EQ(back->second.x.size(), r.x.size());
-  for (std::size_t i = 0; i < r.x.size(); ++i) EXPECT_TRUE(same_bits(back->second.x[i], r.x[i])) << i;
+  for (std::size_t i = 0; i < r.x.size(); ++i)
+    EXPECT_TRUE(same_bits(back->second.x[i], r.x[i])) << i;
 
   study::EvaluationRequest ref;
   ref.reference = 3;
@@ -114,8 +115,8 @@ TEST(MpiLaunch, DetectsOpenMpiPmiAndPmix) {
   EXPECT_FALSE(study::detect_mpi_launch(env({})).launched);
   EXPECT_FALSE(study::detect_mpi_launch(env({{"SLURM_NTASKS", "4"}})).launched);  // sbatch, no srun
 
-  const auto ompi = study::detect_mpi_launch(
-      env({{"OMPI_COMM_WORLD_SIZE", "3"}, {"OMPI_COMM_WORLD_RANK", "2"}}));
+  const auto ompi =
+      study::detect_mpi_launch(env({{"OMPI_COMM_WORLD_SIZE", "3"}, {"OMPI_COMM_WORLD_RANK", "2"}}));
   EXPECT_TRUE(ompi.launched);
   EXPECT_EQ(ompi.size, 3);
   EXPECT_EQ(ompi.rank, 2);
@@ -150,7 +151,8 @@ TEST(MpiFarm, StudyFingerprintSeesEveryInputOfARequest) {
       {"seeds", [](study::Study& t) { t.fidelity.seeds.push_back(2); }},
       {"objectives", [](study::Study& t) { t.objectives[1] = "p99_von_mises"; }},
       {"base design", [](study::Study& t) { t.base.envelope.height_mm += 1; }},
-      {"reference design", [](study::Study& t) { t.references[0].design.profile.axial.end += 0.1; }},
+      {"reference design",
+       [](study::Study& t) { t.references[0].design.profile.axial.end += 0.1; }},
       {"model version", [](study::Study& t) { t.model_version += "-next"; }},
   };
   for (const auto& [what, edit] : edits) {
@@ -161,7 +163,8 @@ TEST(MpiFarm, StudyFingerprintSeesEveryInputOfARequest) {
 }
 
 TEST(MpiFarm, BuildWithoutMpiRefusesTheFlagClearly) {
-  if (study::mpi_available()) GTEST_SKIP() << "this build has MPI (tests/mpi/test_mpi_run.cpp runs it)";
+  if (study::mpi_available())
+    GTEST_SKIP() << "this build has MPI (tests/mpi/test_mpi_run.cpp runs it)";
   EXPECT_THROW(study::MpiSession(), std::runtime_error);
   const fs::path dir = fs::path(FGS_BINARY_DIR) / "test-mpi-farm";
   fs::create_directories(dir);

@@ -1,6 +1,6 @@
-// `fgscaffold pareto` under mpirun on localhost, on the tiny study of tests/mpi/data: the farm gives
-// the threaded run's front, archive and hypervolume, and a job killed mid-way (a worker or rank 0,
-// SIGKILL) resumes from the journal to the same front, losing and repeating no evaluation.
+// `fgscaffold pareto` under mpirun on localhost, on the tiny study of tests/mpi/data: the farm
+// gives the threaded run's front, archive and hypervolume, and a job killed mid-way (a worker or
+// rank 0, SIGKILL) resumes from the journal to the same front, losing and repeating no evaluation.
 //
 // ctest runs each test as its own process; the threaded run (test Baseline) is a fixture the others
 // compare with (tests/mpi/CMakeLists.txt).
@@ -38,9 +38,11 @@ std::string read(const fs::path& p) { return fgs::io::read_file(p); }
 /// ranks (0: no mpirun), each rank with `threads` threads.
 std::string pareto_command(const fs::path& out, int ranks, int threads) {
   std::string cmd;
-  if (ranks > 0) cmd = std::string(FGS_MPIEXEC) + " " + FGS_MPIEXEC_FLAGS + " -np " + std::to_string(ranks) + " ";
-  return cmd + FGS_EXE + " pareto " + kStudy.string() + " --threads " +
-         std::to_string(threads) + " --out " + out.string();
+  if (ranks > 0)
+    cmd =
+        std::string(FGS_MPIEXEC) + " " + FGS_MPIEXEC_FLAGS + " -np " + std::to_string(ranks) + " ";
+  return cmd + FGS_EXE + " pareto " + kStudy.string() + " --threads " + std::to_string(threads) +
+         " --out " + out.string();
 }
 
 int shell(const std::string& cmd, const fs::path& log) {
@@ -127,10 +129,12 @@ std::size_t kill_and_resume(const fs::path& out, int victim, std::size_t after) 
   fs::remove_all(out);
   fs::remove(out.string() + ".cache");
   fs::create_directories(kRoot);
-  const std::string cmd = "exec " + pareto_command(out, 3, 1) + " > " + out.string() + "-killed.log 2>&1";
+  const std::string cmd =
+      "exec " + pareto_command(out, 3, 1) + " > " + out.string() + "-killed.log 2>&1";
   const char* argv[] = {"/bin/sh", "-c", cmd.c_str(), nullptr};
   pid_t mpirun = 0;
-  EXPECT_EQ(posix_spawn(&mpirun, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  EXPECT_EQ(posix_spawn(&mpirun, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ),
+            0);
   const fs::path cache = out.string() + ".cache";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
   bool killed = false;
@@ -208,7 +212,8 @@ TEST(MpiRun, KilledWorkerResumesToTheSameFront) {
   EXPECT_EQ(records, keys);
   EXPECT_EQ(records, journal_records(kBaseline.string() + ".cache").first);
   const std::string resumed = read(out.string() + "-resumed.log");
-  EXPECT_NE(resumed.find("resuming: " + std::to_string(left) + " cached evaluations"), std::string::npos)
+  EXPECT_NE(resumed.find("resuming: " + std::to_string(left) + " cached evaluations"),
+            std::string::npos)
       << resumed;
 }
 
