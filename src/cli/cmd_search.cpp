@@ -127,8 +127,16 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
 /// The study on an MPI farm: rank 0 runs it, the other ranks evaluate its requests; one rank alone
 /// runs it as without MPI.
 int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cache_option,
-                bool no_final) {
+                bool no_final, const study::MpiLaunch& launch) {
   study::MpiSession session;
+  if (launch.size > 1 && session.size() != launch.size)
+    // E.g. srun without its MPI plugin, or mpirun of another MPI: each rank would run alone.
+    throw core::InputError("", "", "",
+                           "started as " + std::to_string(launch.size) + " tasks (" +
+                               launch.variable + ") but MPI sees " +
+                               std::to_string(session.size()) +
+                               " ranks: launch with the MPI fgscaffold was built with (srun "
+                               "--mpi=pmix or pmi2, or its mpirun)");
   if (session.size() == 1)
     return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
 
@@ -188,7 +196,7 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
                              "started by an MPI launcher (" + launch.variable +
                                  ") but this build has no MPI: each rank would run the study");
   } else if (mpi || launch.launched) {
-    return run_on_farm(common, pareto, cache_option, no_final);
+    return run_on_farm(common, pareto, cache_option, no_final, launch);
   }
   return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
 }

@@ -53,7 +53,15 @@ MpiLaunch detect_mpi_launch(const std::function<const char*(const char*)>& geten
     if (rank && number(rank) >= 0) launch.rank = number(rank);
     launch.variable =
         size ? std::string(size_var) + "=" + size : std::string(rank_var) + "=" + rank;
-    break;
+    return launch;
+  }
+  // An srun step of several tasks without an MPI plugin (no PMI variables): each task would start
+  // MPI as a lone rank; it counts as a launch so that the ranks' disagreement is reported.
+  if (const char* tasks = getenv("SLURM_STEP_NUM_TASKS"); tasks && number(tasks) > 1) {
+    launch.launched = true;
+    launch.size = number(tasks);
+    if (const char* id = getenv("SLURM_PROCID"); id && number(id) >= 0) launch.rank = number(id);
+    launch.variable = std::string("SLURM_STEP_NUM_TASKS=") + tasks;
   }
   return launch;
 }

@@ -32,8 +32,9 @@ struct MpiLaunch {
   std::string variable;   ///< the variable that told, e.g. "OMPI_COMM_WORLD_SIZE=3" (for messages)
 };
 /// Launch detection from the variables of Open MPI (OMPI_COMM_WORLD_*), PMI (PMI_SIZE, PMI_RANK:
-/// MPICH, Intel MPI, srun --mpi=pmi2) and PMIx (PMIX_RANK: srun --mpi=pmix); `getenv` is
-/// injectable for tests.
+/// MPICH, Intel MPI, srun --mpi=pmi2), PMIx (PMIX_RANK: srun --mpi=pmix) and, failing those, an
+/// srun step of more than one task (SLURM_STEP_NUM_TASKS, SLURM_PROCID); `getenv` is injectable
+/// for tests.
 MpiLaunch detect_mpi_launch(const std::function<const char*(const char*)>& getenv);
 /// The same from this process's environment.
 MpiLaunch detect_mpi_launch();

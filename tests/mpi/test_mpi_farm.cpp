@@ -111,7 +111,7 @@ TEST(MpiWire, TruncatedOrForeignBuffersAreRejected) {
   EXPECT_FALSE(wire::decode_request(huge));
 }
 
-TEST(MpiLaunch, DetectsOpenMpiPmiAndPmix) {
+TEST(MpiLaunch, DetectsOpenMpiPmiPmixAndSrun) {
   EXPECT_FALSE(study::detect_mpi_launch(env({})).launched);
   EXPECT_FALSE(study::detect_mpi_launch(env({{"SLURM_NTASKS", "4"}})).launched);  // sbatch, no srun
 
@@ -131,6 +131,15 @@ TEST(MpiLaunch, DetectsOpenMpiPmiAndPmix) {
   EXPECT_TRUE(pmix.launched);
   EXPECT_EQ(pmix.size, 0);  // not announced: MPI tells once initialised
   EXPECT_EQ(pmix.rank, 5);
+
+  // srun without an MPI plugin: only Slurm's variables; a step of one task is no launch.
+  const auto srun = study::detect_mpi_launch(
+      env({{"SLURM_STEP_NUM_TASKS", "8"}, {"SLURM_PROCID", "3"}, {"SLURM_NTASKS", "8"}}));
+  EXPECT_TRUE(srun.launched);
+  EXPECT_EQ(srun.size, 8);
+  EXPECT_EQ(srun.rank, 3);
+  EXPECT_FALSE(study::detect_mpi_launch(env({{"SLURM_STEP_NUM_TASKS", "1"}, {"SLURM_PROCID", "0"}}))
+                   .launched);
 
   const auto garbage = study::detect_mpi_launch(env({{"OMPI_COMM_WORLD_SIZE", "three"}}));
   EXPECT_TRUE(garbage.launched);
