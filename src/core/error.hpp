@@ -19,6 +19,13 @@ class InputError : public std::runtime_error {
   std::string file_, key_, value_, rule_;
 };
 
+/// A run stopped on request (core/stop.hpp) at a clean point, its progress saved: `where` says how
+/// far it got (e.g. "day 20, checkpoint written"). `main` prints it with the command that resumes.
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(const std::string& where);
+};
+
 /// Outcome of a solver: returned in result structs instead of throwing.
 enum class SolveStatus { kConverged, kNotConverged, kInfeasible };
 
