@@ -306,6 +306,11 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     if (checkpoints.save && checkpoints.every_days > 0 && day % checkpoints.every_days == 0 &&
         day < fid.horizon_days)
       save_checkpoint(day);
+    if (checkpoints.should_stop && day < fid.horizon_days && checkpoints.should_stop()) {
+      const bool saved = checkpoints.every_days > 0 && day % checkpoints.every_days == 0;
+      if (checkpoints.save && !saved) save_checkpoint(day);
+      throw core::Interrupted("day " + std::to_string(day) + (checkpoints.save ? ", checkpoint written" : ""));
+    }
     if (progress) {
       const double elapsed = since(t_start);
       const double left = elapsed / (day - first_day + 1) * (fid.horizon_days - day);

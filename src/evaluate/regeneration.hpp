@@ -90,6 +90,9 @@ struct CheckpointHooks {
   /// Days whose whole lattice is handed to `lattice` (cells per site, abm::Cell values) after the day.
   std::vector<int> lattice_days;
   std::function<void(int day, const std::vector<std::uint8_t>& cells)> lattice;
+  /// Polled after each completed day before the horizon: true stops the run there, the state saved
+  /// through `save` (when given), by throwing core::Interrupted.
+  std::function<bool()> should_stop;
 };
 
 /// Run the coupled model on a built case. The case must be feasible.
