@@ -16,7 +16,12 @@
 #include "abm/rules.hpp"
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
+#include "cli/option_checks.hpp"
 #include "core/error.hpp"
+#include "core/fault.hpp"
+#include "core/memory.hpp"
+#include "core/stop.hpp"
+#include "evaluate/preflight.hpp"
 #include "evaluate/regeneration.hpp"
 #include "io/checkpoint.hpp"
 #include "io/csv.hpp"
@@ -45,6 +50,8 @@ struct EvaluateOptions {
   bool fresh = false;
 };
 EvaluateOptions e_opts;
+CLI::Option* g_snapshot_option = nullptr;  // to tell explicit day lists from the defaults
+CLI::Option* g_vti_option = nullptr;
 
 // Tissue-map colours of the paper (Figures 4–5), by evaluate::map code.
 const std::vector<io::Rgb> kPalette{
@@ -101,6 +108,12 @@ int run_evaluate(const CommonOptions& common) {
   if (opt.replicates < 1 || opt.replicates > 100)
     throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
   fe_factor_for(spec, opt.element_mm);  // rejects a size the lattice cannot tile
+  for (auto [option, list] : {std::pair{g_snapshot_option, &opt.snapshot_days}, std::pair{g_vti_option, &opt.vti_days}})
+    if (option && option->count() > 0)
+      for (int d : *list)
+        if (d > opt.days)
+          throw core::InputError("", option->get_name(), std::to_string(d),
+                                 "must be a day of the run, <= --days (" + std::to_string(opt.days) + ")");
   evaluate::RegenerationOptions ro;
   ro.fidelity.horizon_days = opt.days;
   ro.fidelity.fe_element_mm = opt.element_mm;
@@ -113,6 +126,13 @@ int run_evaluate(const CommonOptions& common) {
   ro.poro.velocity = opt.velocity == "seepage" ? fem::FluidVelocity::kSeepage : fem::FluidVelocity::kDarcyFlux;
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
+  const evaluate::InputFiles files{common.input, opt.defect, ""};
+  evaluate::check_design_fits_defect(design, spec, files);
+  evaluate::check_memory(evaluate::estimate_evaluation(design, spec, ro.fidelity, opt.checkpoint_every > 0,
+                                                       int(opt.vti_days.size())),
+                         core::memory_limit_bytes(), files);
+  // Held to the end: a second process on this run folder or its checkpoints is refused.
+  const io::RunLock lock(common.run_dir());
 
   // 2. Closure and lattice.
   progress(common, "evaluate " + design.name + ": porosity closure and defect lattice");
@@ -153,7 +173,9 @@ int run_evaluate(const CommonOptions& common) {
       const auto t = Clock::now();
       io::write_file_atomic(file, io::encode_checkpoint(st, key));
       io_s += seconds_since(t);
+      core::fault_point("checkpoint.saved");
     };
+    hooks.should_stop = [] { return core::stop_requested(); };
     if (r == 0) {
       hooks.lattice_days = opt.vti_days;
       hooks.lattice = [&](int day, const std::vector<std::uint8_t>& cells) {
@@ -268,19 +290,24 @@ const bool registered = register_command(
     {"evaluate", "coupled FE + agent-based bone regeneration of a design in the plated defect",
      [](CLI::App& app) {
        app.add_option("--defect", e_opts.defect, "defect file")->capture_default_str();
-       app.add_option("--days", e_opts.days, "days to simulate")->capture_default_str();
-       app.add_option("--replicates", e_opts.replicates, "seeds to run (seed, seed+1, ...)")->capture_default_str();
-       app.add_option("--element-mm", e_opts.element_mm, "FE element edge [mm] (lattice multiple)")->capture_default_str();
-       app.add_option("--snapshot-days", e_opts.snapshot_days, "days of the tissue maps")->capture_default_str();
+       app.add_option("--days", e_opts.days, "days to simulate")
+           ->check(integer_in("--days", 0, 2000))->capture_default_str();
+       app.add_option("--replicates", e_opts.replicates, "seeds to run (seed, seed+1, ...)")
+           ->check(integer_in("--replicates", 1, 100))->capture_default_str();
+       app.add_option("--element-mm", e_opts.element_mm, "FE element edge [mm] (lattice multiple)")
+           ->check(number_in("--element-mm", 0.0, 100.0, true))->capture_default_str();
+       g_snapshot_option = app.add_option("--snapshot-days", e_opts.snapshot_days, "days of the tissue maps")
+                               ->delimiter(',')->check(integer_in("--snapshot-days", 0, 2000))->capture_default_str();
        app.add_option("--strain", e_opts.strain, "octahedral shear strain definition")
-           ->check(CLI::IsMember({"tensor", "engineering"}))->capture_default_str();
+           ->check(one_of("--strain", {"tensor", "engineering"}))->capture_default_str();
        app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
-           ->check(CLI::IsMember({"darcy", "seepage"}))->capture_default_str();
+           ->check(one_of("--fluid-velocity", {"darcy", "seepage"}))->capture_default_str();
        app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0; FE updates ~5x cheaper)")
-           ->check(CLI::IsMember({"elastic", "poroelastic"}))->capture_default_str();
+           ->check(one_of("--stimulus", {"elastic", "poroelastic"}))->capture_default_str();
        app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
-           ->check(CLI::Range(0, 10000))->capture_default_str();
-       app.add_option("--vti-days", e_opts.vti_days, "days whose lattice (labels, cells) is written as .vti");
+           ->check(integer_in("--checkpoint-every", 0, 10000))->capture_default_str();
+       g_vti_option = app.add_option("--vti-days", e_opts.vti_days, "days whose lattice (labels, cells) is written as .vti")
+                          ->delimiter(',')->check(integer_in("--vti-days", 0, 2000));
        app.add_flag("--fresh", e_opts.fresh, "ignore an existing checkpoint and start from day 0");
      },
      run_evaluate});

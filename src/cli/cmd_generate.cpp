@@ -12,7 +12,10 @@
 #include <sstream>
 
 #include "cli/command.hpp"
+#include "cli/option_checks.hpp"
 #include "core/error.hpp"
+#include "core/memory.hpp"
+#include "evaluate/preflight.hpp"
 #include "geometry/lattice.hpp"
 #include "geometry/voxel_mesh.hpp"
 #include "io/design_io.hpp"
@@ -34,6 +37,7 @@ struct GenerateOptions {
   bool no_vti = false;
 };
 GenerateOptions g_opts;  // filled by CLI11 before run()
+CLI::Option* g_stl_voxel_option = nullptr;  // to tell an explicit --stl-voxel-mm from the default
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -68,7 +72,13 @@ int run_generate(const CommonOptions& common) {
   const double stl_h = opt.stl_voxel_mm > 0.0 ? opt.stl_voxel_mm : opt.voxel_mm;
   if (!(stl_h >= 0.005 && stl_h <= 5.0))
     throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm), "must be in [0.005, 5]");
+  if (opt.no_stl && g_stl_voxel_option && g_stl_voxel_option->count() > 0)
+    throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm),
+                           "conflicts with --no-stl (no STL is written)");
   const geometry::Design design = io::load_design(common.input);
+  evaluate::check_memory(evaluate::estimate_generate(design, opt.voxel_mm, opt.no_stl ? 0.0 : stl_h),
+                         core::memory_limit_bytes(), {common.input, "", ""});
+  const io::RunLock lock(common.run_dir());
   progress(common, "generate " + design.name + ": closing porosity");
 
   // 2. Closure.
@@ -244,8 +254,11 @@ int run_generate(const CommonOptions& common) {
 const bool registered = register_command(Command{
     "generate", "solve the porosity closure, voxelise, write STL, .vti and pictures",
     [](CLI::App& app) {
-      app.add_option("--voxel-mm", g_opts.voxel_mm, "voxel edge [mm] (default 0.1)");
-      app.add_option("--stl-voxel-mm", g_opts.stl_voxel_mm, "voxel edge of the STL [mm] (default: --voxel-mm)");
+      app.add_option("--voxel-mm", g_opts.voxel_mm, "voxel edge [mm] (default 0.1)")
+          ->check(number_in("--voxel-mm", 0.005, 5.0));
+      g_stl_voxel_option = app.add_option("--stl-voxel-mm", g_opts.stl_voxel_mm,
+                                          "voxel edge of the STL [mm] (default: --voxel-mm)")
+                               ->check(number_in("--stl-voxel-mm", 0.005, 5.0));
       app.add_flag("--no-stl", g_opts.no_stl, "do not write the STL");
       app.add_flag("--no-vti", g_opts.no_vti, "do not write the .vti label image");
     },

@@ -10,6 +10,9 @@
 
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
+#include "cli/option_checks.hpp"
+#include "core/memory.hpp"
+#include "evaluate/preflight.hpp"
 #include "cli/section_maps.hpp"
 #include "core/error.hpp"
 #include "evaluate/scaffold_case.hpp"
@@ -52,6 +55,10 @@ int run_stress(const CommonOptions& common) {
   const int k = fe_factor_for(spec, opt.element_mm);
   if (!(opt.tolerance > 0 && opt.tolerance < 1))
     throw core::InputError("", "--tolerance", io::format_number(opt.tolerance), "must be in (0, 1)");
+  const evaluate::InputFiles files{common.input, opt.defect, ""};
+  evaluate::check_design_fits_defect(design, spec, files);
+  evaluate::check_memory(evaluate::estimate_stress(design, spec, k), core::memory_limit_bytes(), files);
+  const io::RunLock lock(common.run_dir());
 
   // 2–3. Closure and defect lattice.
   progress(common, "stress " + design.name + ": porosity closure and defect lattice");
@@ -138,8 +145,10 @@ const bool registered = register_command(
     {"stress", "von Mises stress of the scaffold in the plated defect",
      [](CLI::App& app) {
        app.add_option("--defect", s_opts.defect, "defect file")->capture_default_str();
-       app.add_option("--element-mm", s_opts.element_mm, "FE element edge [mm] (default: the defect file's)");
-       app.add_option("--tolerance", s_opts.tolerance, "PCG relative tolerance")->capture_default_str();
+       app.add_option("--element-mm", s_opts.element_mm, "FE element edge [mm] (default: the defect file's)")
+           ->check(number_in("--element-mm", 0.0, 100.0));
+       app.add_option("--tolerance", s_opts.tolerance, "PCG relative tolerance")
+           ->check(number_in("--tolerance", 0.0, 1.0, true))->capture_default_str();
        app.add_flag("--jacobi", s_opts.jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
        app.add_flag("--no-vti", s_opts.no_vti, "skip the .vti field file");
      },

@@ -13,9 +13,13 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "cli/command.hpp"
+#include "cli/option_checks.hpp"
 #include "core/error.hpp"
+#include "core/memory.hpp"
+#include "core/stop.hpp"
 
 namespace fgs::cli {
 
@@ -50,37 +54,118 @@ void progress(const CommonOptions& common, const std::string& line, bool final) 
 
 }  // namespace fgs::cli
 
+namespace {
+
+/// Subcommands whose loops poll core::stop_requested() and stop cleanly on SIGINT / SIGTERM. The
+/// others keep the default action (they stage their run folder, so a kill leaves nothing behind).
+const std::set<std::string> kStopsCleanly = {"evaluate"};
+
+/// One line for a CLI11 parse error, in the form of every other bad-input message.
+std::string parse_error_line(const CLI::ParseError& e, const std::string& subcommand) {
+  const std::string what = e.what();
+  const std::string help = subcommand.empty() ? "fgscaffold --help" : "fgscaffold " + subcommand + " --help";
+  const std::string name = e.get_name();
+  if (name == "ExtrasError" || what.find("not expected:") != std::string::npos) {
+    const auto colon = what.find(": ");
+    const std::string extra = colon == std::string::npos ? what : what.substr(colon + 2);
+    return fgs::core::InputError("", extra, "", "not an option or argument of this subcommand (see " + help + ")").what();
+  }
+  if (name == "RequiredError" && what.rfind("input", 0) == 0)
+    return fgs::core::InputError("", "input", "", "is required (the input TOML file)").what();
+  if (name == "ArgumentMismatch" && what.find("At Most 1") != std::string::npos)
+    return fgs::core::InputError("", what.substr(0, what.find(':')), "", "may be given only once").what();
+  // "--name: rule" (CLI11's own checks), otherwise CLI11's text as the rule.
+  if (!what.empty() && what[0] == '-' && what.find(": ") != std::string::npos) {
+    const auto colon = what.find(": ");
+    return fgs::core::InputError("", what.substr(0, colon), "", what.substr(colon + 2)).what();
+  }
+  return fgs::core::InputError("", "", "", what + " (see " + help + ")").what();
+}
+
+/// The command line again, for "resume with": shell-quoted, without --fresh (which would start over).
+std::string resume_command(int argc, char** argv) {
+  std::string cmd;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--fresh") continue;
+    const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                                          "0123456789-_./=,:+@%") == std::string::npos;
+    std::string q = a;
+    if (!plain) {
+      q = "'";
+      for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      q += "'";
+    }
+    cmd += (cmd.empty() ? "" : " ") + q;
+  }
+  return cmd;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace fgs::cli;
   CLI::App app{"fgscaffold: functionally graded bone scaffold design"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("fgscaffold ") + FGS_VERSION);
   CommonOptions common;
+  double max_memory_gb = 0;
+  std::int64_t seed = 1;
   for (auto& [name, command] : table()) {
     CLI::App* sub = app.add_subcommand(name, command.description);
     sub->add_option("input", common.input, "input TOML file")->required();
     sub->add_option("--out", common.out, "run folder (default results/<input stem>-<subcommand>)");
     sub->add_option("--threads", common.threads, "worker threads (0: all cores)")
-        ->check(CLI::Range(0, 1024));
-    sub->add_option("--seed", common.seed, "random seed");
+        ->check(integer_in("--threads", 0, 1024));
+    // Read signed, so that "-5" is refused instead of wrapping to a huge unsigned seed.
+    sub->add_option("--seed", seed, "random seed")->check(integer_in("--seed", 0, 9000000000000000));
+    sub->add_option("--max-memory-gb", max_memory_gb,
+                    "refuse to start when the estimated peak memory exceeds this (default: the memory available)")
+        ->check(number_in("--max-memory-gb", 0.0, 1e6, true));
     sub->add_flag("--quiet", common.quiet, "no progress output");
     command.add_options(*sub);
   }
+  // The subcommand named on the command line, for messages (CLI11 has not parsed yet when it fails).
+  std::string named;
+  if (argc > 1 && table().count(argv[1])) named = argv[1];
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    if (argc > 1 && named.empty() && argv[1][0] != '-') {
+      std::string names;
+      for (const auto& [name, command] : table()) names += (names.empty() ? "" : ", ") + name;
+      std::cerr << "error: "
+                << fgs::core::InputError("", "", "", "'" + std::string(argv[1]) + "' is not a subcommand (one of: " + names + ")").what()
+                << "\n";
+    } else {
+      std::cerr << "error: " << parse_error_line(e, named) << "\n";
+    }
+    return 2;
+  } catch (const fgs::core::InputError& e) {  // an option value refused by option_checks.hpp
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
   }
+  common.seed = std::uint64_t(seed);
+  fgs::core::set_memory_limit_bytes(max_memory_gb * 1e9);
   for (auto& [name, command] : table()) {
     if (!app.got_subcommand(name)) continue;
     common.subcommand = name;
     if (common.threads > 0) omp_set_num_threads(common.threads);
+    if (kStopsCleanly.count(name)) fgs::core::install_stop_handlers();
     try {
       return command.run(common);
     } catch (const fgs::core::InputError& e) {
       std::cerr << "error: " << e.what() << "\n";
       return 2;
+    } catch (const fgs::core::Interrupted& e) {
+      std::cerr << "fgscaffold: " << e.what() << "; resume with the same command: "
+                << resume_command(argc, argv) << "\n";
+      return 128 + fgs::core::stop_signal();  // the shell's code for a process ended by that signal
+    } catch (const std::bad_alloc&) {
+      std::cerr << "error: out of memory (the up-front estimate was exceeded; lower the resolution or "
+                   "--threads)\n";
+      return 1;
     } catch (const std::exception& e) {
       std::cerr << "error: " << e.what() << "\n";
       return 1;

@@ -2,7 +2,9 @@
 
 #include <toml++/toml.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -42,6 +44,13 @@ std::string range_rule(const Range& r) {
   if (lo) return std::string("must be ") + (r.min_exclusive ? "> " : ">= ") + format_number(r.min);
   if (hi) return "must be <= " + format_number(r.max);
   return "";
+}
+
+/// The rule a number `v` outside `r` breaks: NaN and infinity are named as such.
+std::string number_rule(double v, const Range& r) {
+  const std::string range = range_rule(r);
+  if (std::isfinite(v)) return range;
+  return "must be a finite number" + (range.empty() ? std::string() : ", " + range.substr(std::string("must be ").size()));
 }
 
 bool in_range(double v, const Range& r) {
@@ -89,7 +98,7 @@ double StrictTable::number(const std::string& key, Range range) const {
   if (!node) fail(key, "", "is required (a number" + (range_rule(range).empty() ? std::string() : ", " + range_rule(range)) + ")");
   auto v = as_number(*node);
   if (!v) fail(key, describe(*node), "must be a number");
-  if (!in_range(*v, range)) fail(key, describe(*node), range_rule(range).empty() ? "must be finite" : range_rule(range));
+  if (!in_range(*v, range)) fail(key, describe(*node), number_rule(*v, range));
   return *v;
 }
 
@@ -160,7 +169,7 @@ std::vector<double> StrictTable::numbers(const std::string& key, std::size_t min
     auto v = as_number(*arr->get(i));
     const std::string k = key + "[" + std::to_string(i) + "]";
     if (!v) fail(k, describe(*arr->get(i)), "must be a number");
-    if (!in_range(*v, range)) fail(k, describe(*arr->get(i)), range_rule(range));
+    if (!in_range(*v, range)) fail(k, describe(*arr->get(i)), number_rule(*v, range));
     out.push_back(*v);
   }
   return out;
@@ -216,20 +225,28 @@ StrictDocument StrictDocument::from_string(const std::string& text, const std::s
 }
 
 StrictDocument StrictDocument::from_file(const std::string& path) {
+  // Bounded: an input file is a few kB; a device or a huge file named by mistake is refused instead
+  // of read to the end.
+  constexpr std::size_t kMaxBytes = 16u << 20;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError(path, "", "", "file not found or not a regular file");
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) throw InputError(path, "", "", "file not found");
+  if (std::filesystem::is_directory(st)) throw InputError(path, "", "", "is a folder, not a file");
+  if (!std::filesystem::is_regular_file(st)) throw InputError(path, "", "", "not a regular file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "", "cannot be opened for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return from_string(ss.str(), path);
+  if (!in) throw InputError(path, "", "", std::string("cannot be opened for reading: ") + std::strerror(errno));
+  std::string text(kMaxBytes + 1, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  if (in.bad()) throw InputError(path, "", "", std::string("cannot be read: ") + std::strerror(errno));
+  text.resize(std::size_t(in.gcount()));
+  if (text.size() > kMaxBytes) throw InputError(path, "", "", "is larger than 16 MiB: not an input file");
+  return from_string(text, path);
 }
 
 StrictTable StrictDocument::root() const { return StrictTable(this, table_.get(), ""); }
 
 void StrictDocument::require_schema(std::int64_t expected) const {
-  const auto v = root().integer("schema_version", {1, 1e9});
+  const auto v = root().integer("schema_version");
   if (v != expected)
     root().fail("schema_version", std::to_string(v),
                 "unsupported schema version (this fgscaffold reads version " +

@@ -144,11 +144,11 @@ StudyFidelity read_fidelity(const StrictTable& t) {
     fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
   const double ratio = fd.fe_element_mm / fd.lattice_mm;
   if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio)
-    t.fail("fe_element_mm", format_number(fd.fe_element_mm), "an integer multiple of lattice_mm");
+    t.fail("fe_element_mm", format_number(fd.fe_element_mm), "must be an integer multiple of lattice_mm");
   if (t.has("seeds")) {
     f.seeds.clear();
     for (double s : t.numbers("seeds", 1, 64, {0, 9.0e15})) {
-      if (s != std::floor(s)) t.fail("seeds", format_number(s), "integers");
+      if (s != std::floor(s)) t.fail("seeds", format_number(s), "must be whole numbers");
       f.seeds.push_back(static_cast<std::uint64_t>(s));
     }
   }

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <fstream>
+
 #include "io/checkpoint.hpp"
 
 using fgs::evaluate::RegenerationState;
@@ -69,4 +72,26 @@ TEST(Checkpoint, OtherRunOrTruncatedFileIsIgnored) {
 TEST(Checkpoint, StableHashIsFnv1a) {
   EXPECT_EQ(fgs::io::stable_hash(""), "cbf29ce484222325");
   EXPECT_EQ(fgs::io::stable_hash("a"), "af63dc4c8601ec8c");
+}
+
+// Writes the seed corpus of the checkpoint fuzz target (tests/fuzz/corpus/checkpoint, key "fuzz"):
+//   FGS_WRITE_FUZZ_SEEDS=tests/fuzz/corpus/checkpoint build/tests/io/test_io \
+//     --gtest_also_run_disabled_tests --gtest_filter=Checkpoint.DISABLED_WriteFuzzSeeds
+TEST(Checkpoint, DISABLED_WriteFuzzSeeds) {
+  const char* dir = std::getenv("FGS_WRITE_FUZZ_SEEDS");
+  ASSERT_NE(dir, nullptr);
+  RegenerationState full = sample_state();
+  RegenerationState empty;
+  RegenerationState early = sample_state();
+  early.history.resize(1);
+  early.stimulus.clear();
+  early.have_last = false;
+  early.run.snapshots.clear();
+  const std::pair<const char*, const RegenerationState*> seeds[] = {
+      {"full.bin", &full}, {"empty.bin", &empty}, {"early.bin", &early}};
+  for (const auto& [name, state] : seeds) {
+    std::ofstream out(std::string(dir) + "/" + name, std::ios::binary);
+    const std::string bytes = fgs::io::encode_checkpoint(*state, "fuzz");
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+  }
 }

@@ -54,6 +54,6 @@ TEST(StrictToml, MalformedAndMissingFile) {
     StrictDocument::from_file("no/such/file.toml");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "no/such/file.toml: file not found or not a regular file");
+    EXPECT_STREQ(e.what(), "no/such/file.toml: file not found");
   }
 }

@@ -1,0 +1,217 @@
+// End-to-end `fgscaffold evaluate` on a tiny case (the small design in a shrunk defect on a 0.2 mm
+// lattice, 2 mm elements, drained elastic stimulus, 24 days): a run stopped by SIGINT or killed at
+// deterministic points (core/fault.hpp) resumes to the numbers of an uninterrupted run and never
+// leaves a half-written run folder; a full disk is exit 1 with nothing written; a second process on
+// the same run folder is refused; 1 and 2 threads give the same bytes.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_test_util.hpp"
+
+namespace {
+
+using namespace fgs::test;
+namespace fs = std::filesystem;
+
+const char* kSuite = "test_evaluate_cli";
+constexpr int kDays = 24;
+// Ingrowth of the tiny case on day 24 [%], the regression value (see the first test).
+constexpr double kTinyIngrowthDay24 = 3.15975;
+
+/// The inputs, written once per build folder.
+struct Inputs {
+  fs::path design, defect;
+};
+Inputs inputs() {
+  const fs::path dir = fs::path(FGS_BINARY_DIR) / kSuite / "inputs";
+  BuildLock lock(dir / ".lock");
+  Inputs in{dir / "small.toml", dir / "tiny_defect.toml"};
+  if (!fs::exists(in.defect)) {
+    write_text(in.design, small_design());
+    write_text(dir / "tiny_defect.tmp", tiny_defect());
+    fs::rename(dir / "tiny_defect.tmp", in.defect);
+  }
+  return in;
+}
+
+std::string args(const fs::path& out, int threads = 1, const std::string& extra = "") {
+  const Inputs in = inputs();
+  return "evaluate " + in.design.string() + " --defect " + in.defect.string() + " --days " + std::to_string(kDays) +
+         " --element-mm 2.0 --stimulus elastic --snapshot-days 12,24 --checkpoint-every 4 --threads " +
+         std::to_string(threads) + " --quiet --out " + out.string() + (extra.empty() ? "" : " " + extra);
+}
+
+/// The uninterrupted run every test compares with (made once, by whichever test needs it first).
+fs::path reference() {
+  const fs::path out = fs::path(FGS_BINARY_DIR) / kSuite / "reference" / "run";
+  BuildLock lock(out.parent_path() / ".lock");
+  if (!fs::exists(out / "evaluation.json")) {
+    const Result r = run_exe(args(out), out.parent_path() / "stderr.txt");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  }
+  return out;
+}
+
+/// Same numbers and pictures as the reference run (timings and the manifest aside).
+void expect_same_as_reference(const fs::path& run) {
+  const fs::path ref = reference();
+  ASSERT_TRUE(fs::exists(run / "evaluation.json")) << run;
+  EXPECT_EQ(evaluation_without_timings(run), evaluation_without_timings(ref));
+  EXPECT_EQ(read_text(run / "timeseries.csv"), read_text(ref / "timeseries.csv"));
+  for (const char* f : {"tissue_xz_day012.png", "tissue_xz_day024.png", "ingrowth.svg"})
+    EXPECT_EQ(read_text(run / f), read_text(ref / f)) << f;
+}
+
+/// A run folder is either absent or complete; no staging folder remains once a run has ended.
+void expect_complete_or_absent(const fs::path& run) {
+  if (fs::exists(run)) {
+    EXPECT_TRUE(fs::exists(run / "manifest.json"));
+    EXPECT_TRUE(fs::exists(run / "evaluation.json"));
+  }
+}
+
+fs::path checkpoint_of(const fs::path& run) { return run.string() + ".checkpoint"; }
+
+TEST(EvaluateCli, ReferenceRunHasIngrowthAndIsTheSameOnTwoThreads) {
+  const fs::path ref = reference();
+  const auto ev = nlohmann::json::parse(read_text(ref / "evaluation.json"));
+  const double final_ingrowth = ev["ingrowth"].back()["ingrowth_percent_mean"].get<double>();
+  // Regression value of this tiny case (drained elastic stimulus, 2 mm elements): a change of the model's numbers shows
+  // here first; update it only for an intended change. Non-zero, so the comparisons below are not
+  // between empty lattices.
+  EXPECT_GT(final_ingrowth, 0.0);
+  EXPECT_NEAR(final_ingrowth, kTinyIngrowthDay24, 0.02 * kTinyIngrowthDay24) << final_ingrowth;
+  EXPECT_FALSE(fs::exists(checkpoint_of(ref))) << "a finished run removes its checkpoints";
+  const fs::path two = test_dir(kSuite) / "run";
+  fs::remove_all(two);
+  const Result r = run_exe(args(two, 2), test_dir(kSuite) / "stderr.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_same_as_reference(two);
+}
+
+TEST(EvaluateCli, SigintStopsAtADayWithACheckpointAndTheSameCommandResumes) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run";
+  fs::remove_all(run);
+  fs::remove_all(checkpoint_of(run));
+  {
+    Child child(args(run), dir / "stderr.txt");
+    ASSERT_TRUE(wait_for_file(checkpoint_of(run) / "seed_1.bin", child)) << read_text(dir / "stderr.txt");
+    child.signal(SIGINT);
+    const Result r = child.wait();
+    ASSERT_EQ(r.exit_code, 130) << r.err;  // 128 + SIGINT
+    EXPECT_NE(r.err.find("interrupted at day "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("checkpoint written; resume with the same command: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("evaluate " + inputs().design.string()), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(run)) << "no run folder from a stopped run";
+  EXPECT_TRUE(entries_starting(dir, ".run.partial").empty());
+  EXPECT_TRUE(fs::exists(checkpoint_of(run) / "seed_1.bin"));
+  // The same command again resumes and ends like the uninterrupted run.
+  const Result r = run_exe(args(run), dir / "stderr2.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_same_as_reference(run);
+  EXPECT_FALSE(fs::exists(checkpoint_of(run)));
+}
+
+TEST(EvaluateCli, SigtermStopsCleanlyAndASecondSignalStopsAtOnce) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run";
+  fs::remove_all(run);
+  fs::remove_all(checkpoint_of(run));
+  {
+    Child child(args(run), dir / "stderr.txt");
+    ASSERT_TRUE(wait_for_file(checkpoint_of(run) / "seed_1.bin", child));
+    child.signal(SIGTERM);
+    const Result r = child.wait();
+    EXPECT_EQ(r.exit_code, 143) << r.err;  // 128 + SIGTERM
+    EXPECT_NE(r.err.find("interrupted at day "), std::string::npos) << r.err;
+  }
+  fs::remove_all(checkpoint_of(run));
+  {
+    Child child(args(run), dir / "stderr.txt");
+    ASSERT_TRUE(wait_for_file(checkpoint_of(run) / "seed_1.bin", child));
+    child.signal(SIGINT);
+    child.signal(SIGINT);
+    const Result r = child.wait();
+    // Ended by the second signal itself, or (if the first was handled at a day boundary before the
+    // second arrived) the clean stop; never a completed run.
+    EXPECT_TRUE(r.signal == SIGINT || r.exit_code == 130) << r.exit_code << " " << r.signal << " " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(run));
+}
+
+/// Kill -9 at a fault point, then the same command again; the rerun ends like the uninterrupted run.
+void kill_and_resume(const std::string& fault, bool with_old_run = false) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run";
+  fs::remove_all(run);
+  fs::remove_all(checkpoint_of(run));
+  if (with_old_run) fs::copy(reference(), run, fs::copy_options::recursive);
+  const Result killed = run_exe(args(run), dir / "stderr.txt", {{"FGS_FAULT", fault}});
+  ASSERT_EQ(killed.signal, SIGKILL) << fault << ": " << killed.exit_code << " " << killed.err;
+  expect_complete_or_absent(run);
+  if (with_old_run) {
+    EXPECT_TRUE(fs::exists(run / "evaluation.json")) << "the old run folder survives";
+  }
+  const Result r = run_exe(args(run), dir / "stderr2.txt");
+  ASSERT_EQ(r.exit_code, 0) << fault << ": " << r.err;
+  expect_same_as_reference(run);
+  EXPECT_FALSE(fs::exists(checkpoint_of(run)));
+  EXPECT_TRUE(entries_starting(dir, ".run.").empty()) << "leftovers of the killed run are removed";
+}
+
+TEST(EvaluateCli, KilledAfterTheSecondCheckpointResumes) { kill_and_resume("checkpoint.saved@2"); }
+TEST(EvaluateCli, KilledWritingTheFirstCheckpointStartsAgain) { kill_and_resume("file.partial@1"); }
+TEST(EvaluateCli, KilledWritingTheRunFolderResumes) { kill_and_resume("run.write@3"); }
+TEST(EvaluateCli, KilledBeforeTheCommitResumes) { kill_and_resume("run.staged"); }
+TEST(EvaluateCli, KilledWhileReplacingAnOldRunKeepsOneWhole) { kill_and_resume("run.swapped", true); }
+
+TEST(EvaluateCli, FullDiskIsExitOneAndWritesNothingThenResumes) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run";
+  fs::remove_all(run);
+  fs::remove_all(checkpoint_of(run));
+  // The disk fills while the results are written: exit 1, one line naming the file and the cause.
+  Result r = run_exe(args(run), dir / "stderr.txt", {{"FGS_FAULT", "run.write@2:enospc"}});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(run.string() + "/"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(run));
+  EXPECT_TRUE(entries_starting(dir, ".run.").empty());
+  // The checkpoints written before were kept: the rerun resumes from the last.
+  EXPECT_TRUE(fs::exists(checkpoint_of(run) / "seed_1.bin"));
+  // A checkpoint that cannot be written stops the run too, and leaves no temporary file.
+  fs::remove_all(checkpoint_of(run));
+  r = run_exe(args(run), dir / "stderr.txt", {{"FGS_FAULT", "file.partial@1:enospc"}});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("seed_1.bin: No space left on device"), std::string::npos) << r.err;
+  EXPECT_TRUE(entries_starting(checkpoint_of(run), "seed_1.bin.tmp").empty());
+  EXPECT_FALSE(fs::exists(run));
+  // Bad input is exit 2 and leaves the checkpoints alone.
+  r = run_exe(args(run, 1, "--days abc"), dir / "stderr.txt");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = run_exe(args(run), dir / "stderr.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_same_as_reference(run);
+}
+
+TEST(EvaluateCli, ASecondProcessOnTheSameRunFolderIsRefused) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run";
+  fs::remove_all(run);
+  fs::remove_all(checkpoint_of(run));
+  Child first(args(run), dir / "stderr.txt");
+  ASSERT_TRUE(wait_for_file(checkpoint_of(run) / "seed_1.bin", first));
+  const Result second = run_exe(args(run), dir / "stderr2.txt");
+  EXPECT_EQ(second.exit_code, 1) << second.err;
+  EXPECT_NE(second.err.find("is in use by another fgscaffold process (pid " + std::to_string(first.pid()) + ")"),
+            std::string::npos)
+      << second.err;
+  first.signal(SIGINT);
+  EXPECT_EQ(first.wait().exit_code, 130);
+  // The lock went with the first process: the rerun resumes and finishes.
+  const Result r = run_exe(args(run), dir / "stderr3.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_same_as_reference(run);
+  EXPECT_TRUE(entries_starting(dir, ".run.lock").empty());
+}
+
+}  // namespace
