@@ -1,5 +1,6 @@
 #include "io/design_io.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -53,6 +54,14 @@ Profile1D read_profile1d(const StrictTable& t, bool pores, bool axial_mode_key, 
 Design read_design(const StrictTable& root) {
   Design d;
   d.name = root.string_or("name", "design");
+  // The name becomes file names in run folders (<name>.stl): it must not reach outside them.
+  const bool safe = !d.name.empty() && d.name.size() <= 120 && d.name != "." && d.name != ".." &&
+                    std::none_of(d.name.begin(), d.name.end(), [](char c) {
+                      return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20;
+                    });
+  if (!safe)
+    root.fail("name", "\"" + d.name + "\"",
+              "must be a file name: 1 to 120 characters, no '/', '\\' or control characters, not \".\" or \"..\"");
   d.description = root.string_or("description", "");
 
   const StrictTable env = root.table("envelope");

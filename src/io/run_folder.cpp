@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -233,6 +234,11 @@ RunFolder::~RunFolder() {
 }
 
 fs::path RunFolder::path(const std::string& relative) const {
+  // Every file of a run stays inside its folder, whatever the names made from the inputs.
+  const fs::path rel(relative);
+  if (rel.empty() || rel.is_absolute() ||
+      std::any_of(rel.begin(), rel.end(), [](const fs::path& part) { return part == ".."; }))
+    throw std::invalid_argument("run folder file name outside the run folder: " + relative);
   fs::path p = staging_ / relative;
   std::error_code ec;
   fs::create_directories(p.parent_path(), ec);

@@ -146,6 +146,8 @@ std::vector<BadCase> cases() {
        {"{design}", "two\\nlines", "unknown key"}},
       {"DesignHugeString", {{"type = \"cubic_square\"", "type = \"" + std::string(100000, 'x') + "\""}}, {}, {}, kGen,
        {"{design}", "lattice.type", "xxx...", "must be one of"}},
+      {"DesignNameLeavesTheRunFolder", {{"name = \"small\"", "name = \"../../escaped\""}}, {}, {}, kGen,
+       {"{design}", "'name'", "../../escaped", "must be a file name"}},
       {"DesignEmptyFile", {{kDesign, ""}}, {}, {}, kGen, {"{design}", "schema_version", "is required"}},
       {"DesignMissingFile", {}, {}, {}, "generate {dir}/missing.toml", {"{dir}/missing.toml", "file not found"}},
       {"DesignIsAFolder", {}, {}, {}, "generate {dir}/a_folder", {"{dir}/a_folder", "is a folder"},

@@ -35,11 +35,11 @@ Inputs inputs() {
   return in;
 }
 
-std::string args(const fs::path& out, int threads = 1, const std::string& extra = "") {
+std::string args(const fs::path& out, int threads = 1, const std::string& extra = "", bool quiet = true) {
   const Inputs in = inputs();
   return "evaluate " + in.design.string() + " --defect " + in.defect.string() + " --days " + std::to_string(kDays) +
          " --element-mm 2.0 --stimulus elastic --snapshot-days 12,24 --checkpoint-every 4 --threads " +
-         std::to_string(threads) + " --quiet --out " + out.string() + (extra.empty() ? "" : " " + extra);
+         std::to_string(threads) + (quiet ? " --quiet" : "") + " --out " + out.string() + (extra.empty() ? "" : " " + extra);
 }
 
 /// The uninterrupted run every test compares with (made once, by whichever test needs it first).
@@ -94,22 +94,29 @@ TEST(EvaluateCli, SigintStopsAtADayWithACheckpointAndTheSameCommandResumes) {
   const fs::path dir = test_dir(kSuite), run = dir / "run";
   fs::remove_all(run);
   fs::remove_all(checkpoint_of(run));
+  int stopped_day = 0;
   {
     Child child(args(run), dir / "stderr.txt");
     ASSERT_TRUE(wait_for_file(checkpoint_of(run) / "seed_1.bin", child)) << read_text(dir / "stderr.txt");
     child.signal(SIGINT);
     const Result r = child.wait();
     ASSERT_EQ(r.exit_code, 130) << r.err;  // 128 + SIGINT
-    EXPECT_NE(r.err.find("interrupted at day "), std::string::npos) << r.err;
+    const auto at = r.err.find("interrupted at day ");
+    ASSERT_NE(at, std::string::npos) << r.err;
+    stopped_day = std::stoi(r.err.substr(at + 19));
     EXPECT_NE(r.err.find("checkpoint written; resume with the same command: "), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("evaluate " + inputs().design.string()), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(run)) << "no run folder from a stopped run";
   EXPECT_TRUE(entries_starting(dir, ".run.partial").empty());
   EXPECT_TRUE(fs::exists(checkpoint_of(run) / "seed_1.bin"));
-  // The same command again resumes and ends like the uninterrupted run.
-  const Result r = run_exe(args(run), dir / "stderr2.txt");
+  // The same command again (here with progress lines) resumes from that day and ends like the
+  // uninterrupted run.
+  EXPECT_GE(stopped_day, 4);
+  EXPECT_LT(stopped_day, kDays);
+  const Result r = run_exe(args(run, 1, "", false), dir / "stderr2.txt");
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("resuming from day " + std::to_string(stopped_day) + "\n"), std::string::npos) << r.err;
   expect_same_as_reference(run);
   EXPECT_FALSE(fs::exists(checkpoint_of(run)));
 }
@@ -140,8 +147,9 @@ TEST(EvaluateCli, SigtermStopsCleanlyAndASecondSignalStopsAtOnce) {
   EXPECT_FALSE(fs::exists(run));
 }
 
-/// Kill -9 at a fault point, then the same command again; the rerun ends like the uninterrupted run.
-void kill_and_resume(const std::string& fault, bool with_old_run = false) {
+/// Kill -9 at a fault point, then the same command again; the rerun resumes from `resume_day` (0:
+/// starts over) and ends like the uninterrupted run.
+void kill_and_resume(const std::string& fault, int resume_day, bool with_old_run = false) {
   const fs::path dir = test_dir(kSuite), run = dir / "run";
   fs::remove_all(run);
   fs::remove_all(checkpoint_of(run));
@@ -152,18 +160,28 @@ void kill_and_resume(const std::string& fault, bool with_old_run = false) {
   if (with_old_run) {
     EXPECT_TRUE(fs::exists(run / "evaluation.json")) << "the old run folder survives";
   }
-  const Result r = run_exe(args(run), dir / "stderr2.txt");
+  const Result r = run_exe(args(run, 1, "", false), dir / "stderr2.txt");
   ASSERT_EQ(r.exit_code, 0) << fault << ": " << r.err;
+  if (resume_day > 0) {
+    EXPECT_NE(r.err.find("resuming from day " + std::to_string(resume_day) + "\n"), std::string::npos) << r.err;
+  } else {
+    EXPECT_EQ(r.err.find("resuming"), std::string::npos) << r.err;
+  }
   expect_same_as_reference(run);
   EXPECT_FALSE(fs::exists(checkpoint_of(run)));
   EXPECT_TRUE(entries_starting(dir, ".run.").empty()) << "leftovers of the killed run are removed";
 }
 
-TEST(EvaluateCli, KilledAfterTheSecondCheckpointResumes) { kill_and_resume("checkpoint.saved@2"); }
-TEST(EvaluateCli, KilledWritingTheFirstCheckpointStartsAgain) { kill_and_resume("file.partial@1"); }
-TEST(EvaluateCli, KilledWritingTheRunFolderResumes) { kill_and_resume("run.write@3"); }
-TEST(EvaluateCli, KilledBeforeTheCommitResumes) { kill_and_resume("run.staged"); }
-TEST(EvaluateCli, KilledWhileReplacingAnOldRunKeepsOneWhole) { kill_and_resume("run.swapped", true); }
+// Checkpoints on days 4, 8, ..., 20 (none on the last day).
+TEST(EvaluateCli, KilledAfterTheSecondCheckpointResumes) { kill_and_resume("checkpoint.saved@2", 8); }
+TEST(EvaluateCli, KilledWritingTheFirstCheckpointStartsAgain) { kill_and_resume("file.partial@1", 0); }
+TEST(EvaluateCli, KilledWritingTheRunFolderResumes) { kill_and_resume("run.write@3", 20); }
+TEST(EvaluateCli, KilledBeforeTheCommitResumes) { kill_and_resume("run.staged", 20); }
+TEST(EvaluateCli, KilledWhileReplacingAnOldRunKeepsOneWhole) {
+  // Killed with its new folder in place but before its checkpoints were removed: the rerun resumes
+  // from the last one and writes the same folder again.
+  kill_and_resume("run.swapped", 20, true);
+}
 
 TEST(EvaluateCli, FullDiskIsExitOneAndWritesNothingThenResumes) {
   const fs::path dir = test_dir(kSuite), run = dir / "run";

@@ -2,6 +2,8 @@
 // counted without building anything, the key to change named, the limits compared.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "core/error.hpp"
 #include "core/memory.hpp"
 #include "evaluate/preflight.hpp"
@@ -11,16 +13,16 @@
 using namespace fgs;
 
 namespace {
-constexpr double kPoroelastic04Mb = 0;  // measured below (docs/reliability.md)
 const std::string kSource = FGS_SOURCE_DIR;
 defect::DefectSpec shipped_defect() { return io::load_defect(kSource + "/designs/defects/ovine_femur_30mm.toml"); }
 geometry::Design axial_type2() { return io::load_design(kSource + "/designs/axial_type2.toml"); }
 }  // namespace
 
 TEST(MemoryEstimate, LatticeSitesAreTheDefectModelsGrid) {
-  // 320 x 280 x 720 sites: x from -18 to 14 mm (plate side and the callus, 1 mm margin, multiples of
-  // 20 sites), y +-14 mm, z 70 mm rounded up to 72 mm (defect::build_defect).
-  EXPECT_DOUBLE_EQ(evaluate::defect_lattice_sites(shipped_defect(), 21.0), 320.0 * 280.0 * 720.0);
+  // 320 x 280 x 700 sites: x from -18 to 14 mm (plate side and the callus, 1 mm margin, multiples of
+  // 20 sites), y +-14 mm, z the 70 mm of bone and defect (defect::build_defect); at 0.2 mm the 350
+  // layers are rounded up to 360.
+  EXPECT_DOUBLE_EQ(evaluate::defect_lattice_sites(shipped_defect(), 21.0), 320.0 * 280.0 * 700.0);
   auto coarse = shipped_defect();
   coarse.mesh.lattice_mm = 0.2;
   EXPECT_DOUBLE_EQ(evaluate::defect_lattice_sites(coarse, 21.0), 180.0 * 160.0 * 360.0);
@@ -35,7 +37,7 @@ TEST(MemoryEstimate, CalibratedRunsAreCoveredWithoutGrossExcess) {
   coarse.mesh.lattice_mm = 0.2;
   struct Case {
     const char* name;
-    double estimate, measured_mb;
+    double estimate, measured_kb;
   };
   evaluate::Fidelity f;
   f.lattice_mm = 0.1;
@@ -47,21 +49,33 @@ TEST(MemoryEstimate, CalibratedRunsAreCoveredWithoutGrossExcess) {
   f02_04.fe_element_mm = 0.4;
   evaluate::Fidelity f02_04_el = f02_04;
   f02_04_el.stimulus = evaluate::StimulusModel::kElasticDrained;
+  evaluate::Fidelity f_el = f;
+  f_el.stimulus = evaluate::StimulusModel::kElasticDrained;
+  evaluate::Fidelity f05_el = f_el;
+  f05_el.fe_element_mm = 0.5;
+  const auto radial = io::load_design(kSource + "/designs/radial_type1.toml");
+  // Peak RSS in kB as /usr/bin/time -v reports it.
   const Case cases[] = {
-      {"generate 0.1 mm", evaluate::estimate_generate(design, 0.1, 0.1).bytes, 185.6},
-      {"generate 0.2 mm", evaluate::estimate_generate(design, 0.2, 0.2).bytes, 53.8},
-      {"stress 0.5 mm", evaluate::estimate_stress(design, spec, 5).bytes, 365.1},
-      {"stress 1.0 mm", evaluate::estimate_stress(design, spec, 10).bytes, 129.4},
-      {"stress 1.0 mm, 0.2 lattice", evaluate::estimate_stress(design, coarse, 5).bytes, 73.9},
-      {"stress 0.4 mm, 0.2 lattice", evaluate::estimate_stress(design, coarse, 2).bytes, 648.5},
-      {"evaluate 1.0 mm poroelastic", evaluate::estimate_evaluation(design, spec, f).bytes, 1052.1},
-      {"evaluate 1.0 mm, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02).bytes, 327.0},
-      {"evaluate 0.4 mm elastic, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02_04_el).bytes, 1115.6},
-      {"evaluate 0.4 mm poroelastic, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02_04).bytes, kPoroelastic04Mb},
+      {"generate 0.1 mm", evaluate::estimate_generate(design, 0.1, 0.1).bytes, 185588},
+      {"generate 0.2 mm", evaluate::estimate_generate(design, 0.2, 0.2).bytes, 53804},
+      {"generate radial Type 1, 0.1 mm", evaluate::estimate_generate(radial, 0.1, 0.1).bytes, 271316},
+      {"stress 0.5 mm", evaluate::estimate_stress(design, spec, 5).bytes, 365148},
+      {"stress 1.0 mm", evaluate::estimate_stress(design, spec, 10).bytes, 129416},
+      {"stress 1.0 mm, 0.2 lattice", evaluate::estimate_stress(design, coarse, 5).bytes, 73944},
+      {"stress 0.4 mm, 0.2 lattice", evaluate::estimate_stress(design, coarse, 2).bytes, 648468},
+      {"evaluate 1.0 mm poroelastic", evaluate::estimate_evaluation(design, spec, f).bytes, 1052124},
+      {"evaluate 1.0 mm elastic", evaluate::estimate_evaluation(design, spec, f_el).bytes, 1051900},
+      {"evaluate 1.0 mm elastic, no checkpoints", evaluate::estimate_evaluation(design, spec, f_el, false).bytes, 704156},
+      {"evaluate 0.5 mm elastic", evaluate::estimate_evaluation(design, spec, f05_el).bytes, 1184720},
+      {"evaluate 1.0 mm poroelastic, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02).bytes, 327000},
+      {"evaluate 0.4 mm elastic, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02_04_el).bytes, 1115624},
+      {"evaluate 0.4 mm poroelastic, 0.2 lattice", evaluate::estimate_evaluation(design, coarse, f02_04).bytes, 1764996},
   };
   for (const auto& c : cases) {
-    EXPECT_GE(c.estimate, c.measured_mb * 1.024e6) << c.name;
-    EXPECT_LE(c.estimate, 1.6 * c.measured_mb * 1.024e6) << c.name;
+    std::printf("%-42s measured %7.1f MB  estimate %7.1f MB  (x%.2f)\n", c.name, c.measured_kb * 1.024e-3,
+                c.estimate * 1e-6, c.estimate / (c.measured_kb * 1024));
+    EXPECT_GE(c.estimate, c.measured_kb * 1024) << c.name;
+    EXPECT_LE(c.estimate, 1.6 * c.measured_kb * 1024) << c.name;
   }
 }
 

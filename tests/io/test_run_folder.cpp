@@ -172,3 +172,14 @@ TEST(RunFolder, ReadOnlyFolderIsRefusedUpFront) {
   EXPECT_THROW(fgs::io::RunFolder(dir / "run"), std::runtime_error);
   EXPECT_TRUE(fs::is_empty(dir));
 }
+
+TEST(RunFolder, FilesStayInsideTheRunFolder) {
+  const fs::path dir = scratch("inside") / "run";
+  fgs::io::RunFolder run(dir);
+  EXPECT_THROW(run.write("../outside.txt", "x"), std::invalid_argument);
+  EXPECT_THROW(run.write("sub/../../outside.txt", "x"), std::invalid_argument);
+  EXPECT_THROW(run.write((dir.parent_path() / "absolute.txt").string(), "x"), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(dir.parent_path() / "outside.txt"));
+  EXPECT_FALSE(fs::exists(dir.parent_path() / "absolute.txt"));
+  EXPECT_NO_THROW(run.write("sub/inside.txt", "x"));
+}
