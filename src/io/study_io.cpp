@@ -54,7 +54,7 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
   if (t.has("seeds")) {
     f.seeds.clear();
     for (double s : t.numbers("seeds", 1, 64, {0, 9.0e15})) {
-      if (s != std::floor(s)) t.fail("seeds", format_number(s), "integers");
+      if (s != std::floor(s)) t.fail("seeds", format_number(s), "must be whole numbers");
       f.seeds.push_back(static_cast<std::uint64_t>(s));
     }
   }
