@@ -40,7 +40,7 @@ function(fgs_module name)
 endfunction()
 
 # Modules: arrows only point down this list (see README, "Architecture").
-foreach(module src/core src/geometry src/porosity src/fem src/defect src/abm src/evaluate
+foreach(module src/core src/plot src/geometry src/porosity src/fem src/defect src/abm src/evaluate
                src/search objectives src/study src/io src/cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -16,17 +16,19 @@
 #include "abm/rules.hpp"
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
+#include "cli/progress.hpp"
 #include "core/error.hpp"
 #include "evaluate/regeneration.hpp"
 #include "io/checkpoint.hpp"
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
-#include "io/image.hpp"
-#include "io/plot.hpp"
+#include "io/report.hpp"
 #include "io/run_folder.hpp"
 #include "io/strict_toml.hpp"
 #include "io/vti.hpp"
+#include "plot/line_plot.hpp"
+#include "plot/map.hpp"
 
 namespace fgs::cli {
 namespace {
@@ -47,7 +49,7 @@ struct EvaluateOptions {
 EvaluateOptions e_opts;
 
 // Tissue-map colours of the paper (Figures 4–5), by evaluate::map code.
-const std::vector<io::Rgb> kPalette{
+const std::vector<plot::Rgb> kPalette{
     {255, 255, 255},  // empty pore / callus space
     {0, 0, 0},        // scaffold
     {80, 80, 80},     // bone (cortical)
@@ -133,6 +135,7 @@ int run_evaluate(const CommonOptions& common) {
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
+  Progress bar(common, "evaluate " + design.name, double(opt.days) * opt.replicates, "days");
   for (int r = 0; r < opt.replicates; ++r) {
     ro.fidelity.seed = common.seed + std::uint64_t(r);
     const std::string tag = opt.replicates > 1 ? " [replicate " + std::to_string(r + 1) + "/" +
@@ -144,7 +147,7 @@ int run_evaluate(const CommonOptions& common) {
     if (!opt.fresh && std::filesystem::exists(file)) {
       state = io::decode_checkpoint(io::read_file(file), key);
       if (state && state->day > opt.days) state.reset();
-      if (state) progress(common, "evaluate " + design.name + tag + ": resuming from day " + std::to_string(state->day), true);
+      if (state) bar.message("evaluate " + design.name + tag + ": resuming from day " + std::to_string(state->day));
     }
     evaluate::CheckpointHooks hooks;
     hooks.every_days = opt.checkpoint_every;
@@ -163,9 +166,15 @@ int run_evaluate(const CommonOptions& common) {
       };
     }
     runs.push_back(evaluate::run_regeneration(
-        c, ro, [&](const std::string& line) { progress(common, "evaluate " + design.name + tag + ": " + line); },
+        c, ro,
+        [&](const std::string& line) {
+          int day = 0;  // the day loop's lines start "day D/H"
+          if (std::sscanf(line.c_str(), "day %d/", &day) == 1) bar.update(double(r) * opt.days + day, line + tag);
+          else bar.note(line + tag);
+        },
         hooks));
   }
+  bar.finish();
   progress(common, "evaluate " + design.name + ": done", true);
 
   // 6. Outputs.
@@ -205,23 +214,23 @@ int run_evaluate(const CommonOptions& common) {
       per_day.push_back({{"day", d}, {"ingrowth_percent_mean", mean_of(ing)}, {"ingrowth_percent_sd", sd_of(ing)},
                          {"immature_percent_mean", mean_of(imm)}, {"immature_percent_sd", sd_of(imm)}});
   }
-  io::PlotSpec ps;
+  plot::PlotSpec ps;
   ps.title = design.name + ": bone ingrowth";
   ps.x_label = "day";
   ps.y_label = "% of scaffold pore volume";
   ps.x_min = 0;
   ps.y_min = 0;
-  const std::vector<io::Series> series{{"mature bone", days, mean_ing, {200, 150, 0}, false, true},
-                                       {"immature bone", days, mean_imm, {120, 120, 120}, false, true}};
-  run.write("ingrowth.png", io::encode_png(io::line_plot(series, ps)));
-  run.write("ingrowth.svg", io::line_plot_svg(series, ps));
+  const std::vector<plot::Series> series{{"mature bone", days, mean_ing, {200, 150, 0}, false, true},
+                                         {"immature bone", days, mean_imm, {120, 120, 120}, false, true}};
+  for (plot::Format f : {plot::Format::kPng, plot::Format::kSvg, plot::Format::kPdf})
+    run.write(std::string("ingrowth.") + plot::extension(f), plot::line_plot(series, ps, f));
   for (const auto& s : first.snapshots) {
     char name[64];
     std::snprintf(name, sizeof name, "tissue_xz_day%03d.png", s.day);
-    run.write(name, io::encode_png(io::category_map(s.codes, s.width, s.height, kPalette, kLegend,
-                                                    design.name + ", day " + std::to_string(s.day) +
-                                                        " (x-z mid-plane, +x right, proximal up)",
-                                                    2)));
+    run.write(name, plot::category_map(s.codes, s.width, s.height, kPalette, kLegend,
+                                       {design.name + ", day " + std::to_string(s.day), 2, spec.mesh.lattice_mm,
+                                        "x-z mid-plane, +x right (lateral), proximal up"},
+                                       plot::Format::kPng));
   }
 
   for (const auto& [day, bytes] : lattice_vti) {
@@ -257,6 +266,8 @@ int run_evaluate(const CommonOptions& common) {
   run.write_manifest("evaluate", {{"design", common.input}, {"defect", opt.defect}, {"days", opt.days},
                                   {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
                                   {"seed", common.seed}, {"threads", common.threads}});
+  if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
+    std::fprintf(stderr, "warning: %s\n", e.c_str());
   run.commit();
   std::error_code ec;
   std::filesystem::remove_all(checkpoint_dir, ec);  // the finished run supersedes its checkpoints

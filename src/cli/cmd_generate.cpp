@@ -9,6 +9,7 @@
 // exit 2, nothing written.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "cli/command.hpp"
@@ -16,12 +17,13 @@
 #include "geometry/lattice.hpp"
 #include "geometry/voxel_mesh.hpp"
 #include "io/design_io.hpp"
-#include "io/image.hpp"
-#include "io/plot.hpp"
+#include "io/report.hpp"
 #include "io/run_folder.hpp"
 #include "io/stl.hpp"
 #include "io/strict_toml.hpp"
 #include "io/vti.hpp"
+#include "plot/line_plot.hpp"
+#include "plot/map.hpp"
 #include "porosity/closure.hpp"
 
 namespace fgs::cli {
@@ -135,27 +137,31 @@ int run_generate(const CommonOptions& common) {
   if (!opt.no_vti) write(design.name + ".vti", io::encode_vti(grid, {io::VtiField{"label", &labels, 1}}));
 
   // 6. Pictures: x-z mid-plane, top and mid-height x-y sections, pore-size profiles.
-  const std::vector<io::Rgb> palette = {{255, 255, 255}, {214, 228, 240}, {30, 30, 30}};
+  const std::vector<plot::Rgb> palette = {{255, 255, 255}, {214, 228, 240}, {30, 30, 30}};
   const std::vector<std::string> legend = {"", "pore", "scaffold"};
   int w = 0, h = 0;
   auto codes = section(grid, labels, true, grid.ny / 2, &w, &h);
-  write("section_xz_mid.png",
-        io::encode_png(io::category_map(codes, w, h, palette, legend, design.name + ": x-z mid-plane", 2)));
+  write("section_xz_mid.png", plot::category_map(codes, w, h, palette, legend,
+                                                 {design.name + ": x-z mid-plane", 2, grid.h, "+x right, +z up"},
+                                                 plot::Format::kPng));
   codes = section(grid, labels, false, grid.nz - 1, &w, &h);
-  write("section_xy_top.png",
-        io::encode_png(io::category_map(codes, w, h, palette, legend, design.name + ": top x-y section", 2)));
+  write("section_xy_top.png", plot::category_map(codes, w, h, palette, legend,
+                                                 {design.name + ": top x-y section", 2, grid.h, "+x right, +y up"},
+                                                 plot::Format::kPng));
   codes = section(grid, labels, false, grid.nz / 2, &w, &h);
   write("section_xy_mid.png",
-        io::encode_png(io::category_map(codes, w, h, palette, legend, design.name + ": mid-height x-y section", 2)));
+        plot::category_map(codes, w, h, palette, legend,
+                           {design.name + ": mid-height x-y section", 2, grid.h, "+x right, +y up"},
+                           plot::Format::kPng));
   {
     const double R = 0.5 * design.envelope.diameter_mm, Ri = 0.5 * design.envelope.inner_diameter_mm;
     const double H = design.envelope.height_mm;
-    const io::Rgb colours[3] = {{31, 119, 180}, {214, 39, 40}, {44, 160, 44}};
-    std::vector<io::Series> along_z, along_r;
+    const plot::Rgb colours[3] = {{31, 119, 180}, {214, 39, 40}, {44, 160, 44}};
+    std::vector<plot::Series> along_z, along_r;
     const double rs[3] = {Ri, 0.5 * (Ri + R), R};
     const double zs[3] = {0.0, 0.25 * H, 0.5 * H};
     for (int c = 0; c < 3; ++c) {
-      io::Series sz, sr;
+      plot::Series sz, sr;
       std::ostringstream lz, lr;
       lz << "r = " << rs[c] << " mm";
       lr << "z = " << zs[c] << " mm";
@@ -172,17 +178,17 @@ int run_generate(const CommonOptions& common) {
       along_z.push_back(sz);
       along_r.push_back(sr);
     }
-    io::PlotSpec spec;
+    plot::PlotSpec spec;
     spec.title = design.name + ": pore size along the axis";
     spec.x_label = "z [mm]";
     spec.y_label = "pore size [mm]";
     spec.y_min = 0.0;
-    write("profile_z.png", io::encode_png(io::line_plot(along_z, spec)));
-    write("profile_z.svg", io::line_plot_svg(along_z, spec));
+    for (plot::Format f : {plot::Format::kPng, plot::Format::kSvg, plot::Format::kPdf})
+      write(std::string("profile_z.") + plot::extension(f), plot::line_plot(along_z, spec, f));
     spec.title = design.name + ": pore size along the radius";
     spec.x_label = "r [mm]";
-    write("profile_r.png", io::encode_png(io::line_plot(along_r, spec)));
-    write("profile_r.svg", io::line_plot_svg(along_r, spec));
+    for (plot::Format f : {plot::Format::kPng, plot::Format::kSvg, plot::Format::kPdf})
+      write(std::string("profile_r.") + plot::extension(f), plot::line_plot(along_r, spec, f));
   }
 
   // 7. Solved design, summary, manifest.
@@ -231,6 +237,8 @@ int run_generate(const CommonOptions& common) {
                            {"stl_voxel_mm", opt.no_stl ? 0.0 : stl_h}};
   inputs["design"] = io::design_to_toml(design);
   run.write_manifest("generate", inputs, {{"seed", common.seed}, {"files", files}});
+  if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
+    std::fprintf(stderr, "warning: %s\n", e.c_str());
   run.commit();
   std::ostringstream line;
   line.precision(4);

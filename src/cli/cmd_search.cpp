@@ -11,10 +11,15 @@
 // fidelity, 5 history.csv, best.csv, designs/best_00.toml, summary.json, manifest.json.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <optional>
 
 #include "cli/command.hpp"
+#include "cli/progress.hpp"
 #include "core/error.hpp"
 #include "core/format.hpp"
+#include "io/report.hpp"
 #include "io/study_io.hpp"
 #include "search/cache.hpp"
 #include "study/candidates.hpp"
@@ -69,18 +74,52 @@ int run_study_command(const CommonOptions& common, bool pareto, const std::strin
                  " cached evaluations in " + cache_path.string(),
              true);
 
-  // 3. The search with the coupled evaluator (closure + defect lattice + day loop per candidate).
+  // 3. The search with the coupled evaluator (closure + defect lattice + day loop per candidate),
+  // each evaluation counted for the progress bar. Its total is the search budget plus the reference
+  // designs (an upper bound: the search may stop early and cache hits take no time); evaluations at
+  // the final fidelity are counted on a line of their own, without an ETA.
+  const study::DesignEvaluator coupled = study::coupled_evaluator(study.defect);
+  const std::string prefix = common.subcommand + " " + study.name;
+  const long budget =
+      pareto ? search::initial_sample_count(study.pareto, study.variables.size()) +
+                   4L * study.pareto.anchor_search.max_evaluations +
+                   long(study.pareto.subproblems) * study.pareto.sweep_search.max_evaluations
+             : long(study.search.max_evaluations);
+  Progress bar(common, prefix,
+               double((budget + long(study.references.size())) * long(study.fidelity.seeds.size())),
+               "evaluations", true);
+  std::mutex final_mutex;
+  std::optional<Progress> final_bar;
+  const evaluate::Fidelity at_search = study.fidelity.fidelity;
+  const study::DesignEvaluator evaluator = [&](const geometry::Design& d, const evaluate::Fidelity& f) {
+    evaluate::Evaluation e = coupled(d, f);
+    if (f.horizon_days == at_search.horizon_days && f.fe_element_mm == at_search.fe_element_mm) {
+      bar.advance(1, !pareto);  // pareto: the run's line after each evaluation shows the count
+    } else {
+      std::lock_guard<std::mutex> lock(final_mutex);
+      if (!final_bar) final_bar.emplace(common, prefix + " at the final fidelity", 0.0, "evaluations");
+      final_bar->advance(1, true);
+    }
+    return e;
+  };
   study::RunOptions o;
   o.pareto = pareto;
   o.threads = common.threads;
-  o.progress = [&common](const std::string& line, bool final) {
-    progress(common, common.subcommand + " " + line, final);
+  o.progress = [&](const std::string& line, bool final) {
+    if (final) bar.message(common.subcommand + " " + line);
+    else bar.note(line);
   };
-  const study::StudyResult r =
-      study::run_study(study, study::coupled_evaluator(study.defect), cache, o);
+  const study::StudyResult r = study::run_study(study, evaluator, cache, o);
+  bar.finish();
+  if (final_bar) final_bar->finish();
 
-  // 4. The run folder.
-  io::write_study_run(study, r, {out_dir, cache_path, common.subcommand, common.threads});
+  // 4. The run folder, with its report.
+  io::StudyRunFolder folder{out_dir, cache_path, common.subcommand, common.threads};
+  folder.before_commit = [](const std::filesystem::path& staged) {
+    if (const std::string e = io::write_report_or_error(staged); !e.empty())
+      std::fprintf(stderr, "warning: %s\n", e.c_str());
+  };
+  io::write_study_run(study, r, folder);
   progress(common,
            common.subcommand + " done: " + std::to_string(r.front.size()) +
                (pareto ? " non-dominated designs" : " best design") + ", " +

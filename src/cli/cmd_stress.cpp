@@ -7,6 +7,7 @@
 // 4 day-0 element properties (rule of mixtures), 5 elastic solve (multigrid PCG), 6 stress report (peak,
 // 99th / 99.9th volume percentiles, peak location and quadrant), 7 stress.json, x–z / y–z maps, .vti.
 #include <cmath>
+#include <cstdio>
 
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
@@ -16,11 +17,11 @@
 #include "evaluate/stress_analysis.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
-#include "io/image.hpp"
-#include "io/plot.hpp"
+#include "io/report.hpp"
 #include "io/run_folder.hpp"
 #include "io/strict_toml.hpp"
 #include "io/vti.hpp"
+#include "plot/map.hpp"
 
 namespace fgs::cli {
 namespace {
@@ -88,12 +89,14 @@ int run_stress(const CommonOptions& common) {
   const int ppc = std::max(2, 600 / std::max(1, k1 - k0));
   const Section xz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, false, jmid, i0, i1, k0, k1);
   const Section yz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, true, imid, j0, j1, k0, k1);
-  run.write("stress_xz.png", io::encode_png(io::scalar_map(xz.values, xz.w, xz.h, 0.0, vmax,
-                                                           design.name + ": von Mises, x-z mid-plane (+x right)",
-                                                           "MPa", ppc, &xz.mask)));
-  run.write("stress_yz.png", io::encode_png(io::scalar_map(yz.values, yz.w, yz.h, 0.0, vmax,
-                                                           design.name + ": von Mises, y-z mid-plane (+y right)",
-                                                           "MPa", ppc, &yz.mask)));
+  run.write("stress_xz.png", plot::scalar_map(xz.values, xz.w, xz.h, 0.0, vmax, "von Mises [MPa]",
+                                              {design.name + ": scaffold von Mises, x-z mid-plane", ppc,
+                                               xz.cell_mm, "+x right (lateral), proximal up"},
+                                              plot::Format::kPng, &xz.mask));
+  run.write("stress_yz.png", plot::scalar_map(yz.values, yz.w, yz.h, 0.0, vmax, "von Mises [MPa]",
+                                              {design.name + ": scaffold von Mises, y-z mid-plane", ppc,
+                                               yz.cell_mm, "+y right (anterior), proximal up"},
+                                              plot::Format::kPng, &yz.mask));
   if (!opt.no_vti) {
     run.write("fields.vti", io::encode_vti(g, {{"scaffold_fraction", &a.scaffold_fraction, 1},
                                                {"youngs_MPa", &a.problem.youngs_MPa, 1},
@@ -129,6 +132,8 @@ int run_stress(const CommonOptions& common) {
   run.write_json("stress.json", out);
   run.write_manifest("stress", {{"design", common.input}, {"defect", opt.defect},
                                 {"element_mm", k * spec.mesh.lattice_mm}, {"threads", common.threads}});
+  if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
+    std::fprintf(stderr, "warning: %s\n", e.c_str());
   run.commit();
   if (!common.quiet) std::printf("%s\n", run.final_dir().string().c_str());
   return 0;

@@ -35,7 +35,8 @@ struct Command {
 /// Register a command; returns true so it can initialise a static.
 bool register_command(Command command);
 
-/// Print a progress line to stderr unless quiet (overwrites the line when on a terminal).
+/// Print a progress line to stderr unless quiet (overwrites the line when on a terminal); defined in
+/// progress.cpp, whose cli::Progress adds a bar and an ETA.
 void progress(const CommonOptions& common, const std::string& line, bool final = false);
 
 }  // namespace fgs::cli

@@ -8,7 +8,6 @@
 //
 // Exit status: 0 success, 2 bad input, 1 anything else.
 #include <omp.h>
-#include <unistd.h>
 
 #include <iostream>
 #include <map>
@@ -36,16 +35,6 @@ std::filesystem::path CommonOptions::run_dir() const {
   if (!out.empty()) return out;
   return std::filesystem::path("results") /
          (std::filesystem::path(input).stem().string() + "-" + subcommand);
-}
-
-void progress(const CommonOptions& common, const std::string& line, bool final) {
-  if (common.quiet) return;
-  static const bool tty = ::isatty(2);
-  if (tty) {
-    std::cerr << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
-  } else {
-    std::cerr << line << "\n";
-  }
 }
 
 }  // namespace fgs::cli

@@ -11,6 +11,7 @@ Section mid_section(const core::Grid3& g, const std::vector<float>& field,
   Section s;
   s.w = a1 - a0;
   s.h = k1 - k0;
+  s.cell_mm = g.h;
   s.values.resize(std::size_t(s.w) * s.h);
   s.mask.resize(s.values.size());
   for (int row = 0; row < s.h; ++row)

@@ -13,6 +13,7 @@ struct Section {
   int w = 0, h = 0;
   std::vector<float> values;
   std::vector<std::uint8_t> mask;  ///< 1 where the cell belongs to the shown region
+  double cell_mm = 0;              ///< cell edge [mm] (the grid's h), for the map's scale bar
 };
 
 /// The x–z plane (y index `j`) or y–z plane (x index `i`, when `yz`), cells [a0, a1) across and

@@ -1,12 +1,12 @@
-# io talks to the world: strict TOML in; JSON/CSV/VTK/PNG/SVG/STL out; run folders.
+# io talks to the world: strict TOML in; JSON/CSV/VTK/STL out, figures through fgs_plot; run folders
+# and their report.html.
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(PNG REQUIRED)
 file(GLOB FGS_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(fgs_io STATIC ${FGS_IO_SOURCES})
 add_library(fgs::io ALIAS fgs_io)
 target_compile_definitions(fgs_io PUBLIC FGS_VERSION="${PROJECT_VERSION}")
-target_link_libraries(fgs_io PUBLIC fgs_core nlohmann_json::nlohmann_json PNG::PNG)
+target_link_libraries(fgs_io PUBLIC fgs_core fgs_plot nlohmann_json::nlohmann_json)
 if(TARGET tomlplusplus::tomlplusplus)
   target_link_libraries(fgs_io PUBLIC tomlplusplus::tomlplusplus)
 endif()

@@ -8,7 +8,7 @@
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
-#include "io/plot.hpp"
+#include "plot/line_plot.hpp"
 #include "io/run_folder.hpp"
 #include "io/strict_toml.hpp"
 
@@ -246,6 +246,7 @@ std::string history_csv(const study::Study& s, const study::StudyResult& r) {
 
 /// Objective 2 (x) against objective 1 (y): every feasible evaluation, the front(s), the references.
 void write_front_plot(const study::Study& study, const study::StudyResult& r, const RunFolder& run) {
+  using plot::Series;
   std::vector<Series> series;
   Series all{"evaluations", {}, {}, {180, 180, 180}, true, false};
   for (const auto& p : r.history)
@@ -268,8 +269,8 @@ void write_front_plot(const study::Study& study, const study::StudyResult& r, co
     }
     series.push_back(final_front);
   }
-  const Rgb palette[] = {{214, 39, 40}, {44, 160, 44}, {148, 103, 189},
-                         {140, 86, 75}, {227, 119, 194}, {23, 190, 207}};
+  const plot::Rgb palette[] = {{214, 39, 40}, {44, 160, 44}, {148, 103, 189},
+                               {140, 86, 75}, {227, 119, 194}, {23, 190, 207}};
   for (std::size_t k = 0; k < r.references.size(); ++k) {
     const auto& ref = r.references[k];
     Series s{ref.label, {}, {}, palette[k % 6], true, false};
@@ -283,12 +284,12 @@ void write_front_plot(const study::Study& study, const study::StudyResult& r, co
     }
     if (!s.x.empty()) series.push_back(s);
   }
-  PlotSpec spec;
+  plot::PlotSpec spec;
   spec.title = study.name + ": " + study.objectives[0] + " against " + study.objectives[1];
   spec.x_label = r.objective_labels[1];
   spec.y_label = r.objective_labels[0];
-  run.write("front.svg", line_plot_svg(series, spec));
-  run.write("front.png", encode_png(line_plot(series, spec)));
+  for (plot::Format f : {plot::Format::kPng, plot::Format::kSvg, plot::Format::kPdf})
+    run.write(std::string("front.") + plot::extension(f), plot::line_plot(series, spec, f));
 }
 
 }  // namespace
@@ -419,6 +420,7 @@ void write_study_run(const study::Study& study, const study::StudyResult& r,
                            {"base_design_toml", design_to_toml(study.base)}};
   run.write_manifest(folder.subcommand, inputs,
                      {{"seed", study.fidelity.seeds}, {"threads", folder.threads}});
+  if (folder.before_commit) folder.before_commit(run.staging_dir());  // report.html (cmd_search.cpp)
   run.commit();
 }
 

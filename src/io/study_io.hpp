@@ -23,6 +23,7 @@
 ///   [[reference]] label, design (design file): marked on the front plot, evaluated like candidates
 /// Defaults of omitted keys: study::default_search_options() and study::default_pareto_options().
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "study/run.hpp"
@@ -43,10 +44,13 @@ struct StudyRunFolder {
   std::filesystem::path cache_path;  ///< the evaluation cache the run used (recorded in summary.json)
   std::string subcommand = "pareto";
   int threads = 0;
+  /// Called with the staged folder after its last file is written, just before it is committed
+  /// (the commands write report.html there); an exception leaves no run folder.
+  std::function<void(const std::filesystem::path& staged_dir)> before_commit{};
 };
 
 /// Write the run folder of `result`: history.csv, pareto.csv (Pareto runs) or best.csv, front.svg /
-/// front.png (two objectives), designs/front_NN.toml or designs/best_00.toml, summary.json,
+/// .png / .pdf (two objectives), designs/front_NN.toml or designs/best_00.toml, summary.json,
 /// manifest.json.
 void write_study_run(const study::Study& study, const study::StudyResult& result,
                      const StudyRunFolder& folder);
