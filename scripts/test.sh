@@ -8,3 +8,8 @@ cd build
 # Spin-waiting OpenMP threads stall badly when the cores are shared; tests never need it.
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 ctest --output-on-failure -j"${FGS_JOBS:-$(nproc)}" --timeout 600
+cd ..
+# The readers' libFuzzer targets, each for a bounded time (FGS_FUZZ_SECONDS, default 60 s; 0 skips).
+if [ "${FGS_FUZZ_SECONDS:-60}" != 0 ]; then
+  scripts/fuzz.sh
+fi

@@ -105,8 +105,9 @@ int run_evaluate(const CommonOptions& common) {
   // 1. Inputs.
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
-  if (opt.days < 0 || opt.days > 2000)
-    throw core::InputError("", "--days", std::to_string(opt.days), "must be in [0, 2000]");
+  if (opt.days < 0 || opt.days > evaluate::Fidelity::kMaxHorizonDays)
+    throw core::InputError("", "--days", std::to_string(opt.days),
+                           "must be in [0, " + std::to_string(evaluate::Fidelity::kMaxHorizonDays) + "]");
   if (opt.replicates < 1 || opt.replicates > 100)
     throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
   fe_factor_for(spec, opt.element_mm);  // rejects a size the lattice cannot tile
@@ -302,13 +303,13 @@ const bool registered = register_command(
      [](CLI::App& app) {
        app.add_option("--defect", e_opts.defect, "defect file")->capture_default_str();
        app.add_option("--days", e_opts.days, "days to simulate")
-           ->check(integer_in("--days", 0, 2000))->capture_default_str();
+           ->check(integer_in("--days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--replicates", e_opts.replicates, "seeds to run (seed, seed+1, ...)")
            ->check(integer_in("--replicates", 1, 100))->capture_default_str();
        app.add_option("--element-mm", e_opts.element_mm, "FE element edge [mm] (lattice multiple)")
            ->check(number_in("--element-mm", 0.0, 100.0, true))->capture_default_str();
        g_snapshot_option = app.add_option("--snapshot-days", e_opts.snapshot_days, "days of the tissue maps")
-                               ->delimiter(',')->check(integer_in("--snapshot-days", 0, 2000))->capture_default_str();
+                               ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--strain", e_opts.strain, "octahedral shear strain definition")
            ->check(one_of("--strain", {"tensor", "engineering"}))->capture_default_str();
        app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
@@ -318,7 +319,7 @@ const bool registered = register_command(
        app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
            ->check(integer_in("--checkpoint-every", 0, 10000))->capture_default_str();
        g_vti_option = app.add_option("--vti-days", e_opts.vti_days, "days whose lattice (labels, cells) is written as .vti")
-                          ->delimiter(',')->check(integer_in("--vti-days", 0, 2000));
+                          ->delimiter(',')->check(integer_in("--vti-days", 0, evaluate::Fidelity::kMaxHorizonDays));
        app.add_flag("--fresh", e_opts.fresh, "ignore an existing checkpoint and start from day 0");
      },
      run_evaluate});
