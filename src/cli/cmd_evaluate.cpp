@@ -24,7 +24,7 @@
 #include "core/stop.hpp"
 #include "evaluate/preflight.hpp"
 #include "evaluate/regeneration.hpp"
-#include "io/checkpoint.hpp"
+#include "evaluate/checkpoint.hpp"
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
@@ -162,11 +162,11 @@ int run_evaluate(const CommonOptions& common) {
     const std::string tag = opt.replicates > 1 ? " [replicate " + std::to_string(r + 1) + "/" +
                                                      std::to_string(opt.replicates) + "]"
                                                : "";
-    const std::string key = io::stable_hash(key_text.str() + "seed=" + std::to_string(ro.fidelity.seed));
+    const std::string key = evaluate::stable_hash(key_text.str() + "seed=" + std::to_string(ro.fidelity.seed));
     const std::filesystem::path file = checkpoint_dir / ("seed_" + std::to_string(ro.fidelity.seed) + ".bin");
     std::optional<evaluate::RegenerationState> state;
     if (!opt.fresh && std::filesystem::exists(file)) {
-      state = io::decode_checkpoint(io::read_file(file), key);
+      state = evaluate::decode_checkpoint(io::read_file(file), key);
       if (state && state->day > opt.days) state.reset();
       if (state) bar.message("evaluate " + design.name + tag + ": resuming from day " + std::to_string(state->day));
     }
@@ -175,7 +175,7 @@ int run_evaluate(const CommonOptions& common) {
     hooks.resume = state ? &*state : nullptr;
     hooks.save = [&](const evaluate::RegenerationState& st) {
       const auto t = Clock::now();
-      io::write_file_atomic(file, io::encode_checkpoint(st, key));
+      io::write_file_atomic(file, evaluate::encode_checkpoint(st, key));
       io_s += seconds_since(t);
       core::fault_point("checkpoint.saved");
     };

@@ -17,9 +17,7 @@
 #include "io/csv.hpp"
 #include "io/run_folder.hpp"
 #include "io/xml.hpp"
-#include "objectives/objective.hpp"
 #include "plot/line_plot.hpp"
-#include "search/pareto.hpp"
 
 namespace fgs::io {
 
@@ -613,11 +611,15 @@ void study_page(Page& page) {
   std::vector<std::string> objs;
   if (s.contains("objectives"))
     for (const auto& o : s["objectives"]) objs.push_back(o.get<std::string>());
-  std::vector<std::string> labels;
-  for (const auto& o : objs) {
-    const auto* reg = objectives::find_objective(o);
-    labels.push_back(reg ? reg->name + " [" + reg->unit + "]" : o);
-  }
+  // Labels and senses as the study run wrote them (io reads the run folder only).
+  std::vector<std::string> labels = objs;
+  if (s.contains("objective_labels"))
+    for (std::size_t i = 0; i < objs.size() && i < s["objective_labels"].size(); ++i)
+      labels[i] = s["objective_labels"][i].get<std::string>();
+  std::vector<bool> maximised(objs.size(), false);
+  if (s.contains("objective_senses"))
+    for (std::size_t i = 0; i < objs.size() && i < s["objective_senses"].size(); ++i)
+      maximised[i] = s["objective_senses"][i].get<std::string>() == "maximise";
   json fidelity = s.value("fidelity", json::object());
   if (s.contains("fidelity_final"))
     for (const auto& [k, v] : s["fidelity_final"].items()) fidelity["final " + k] = v;
@@ -734,32 +736,19 @@ void study_page(Page& page) {
     const int hf = history.col("feasible");
     plot::Series curve{pareto ? "hypervolume of the feasible evaluations so far" : "best " + objs[0] + " so far",
                        {}, {}, {31, 119, 180}};
-    if (pareto && objs.size() == 2 && s.contains("normalisation")) {
-      search::Normalisation norm;
-      for (int i = 0; i < 2; ++i) {
-        norm.ideal[i] = s["normalisation"]["ideal"][i].get<double>();
-        norm.nadir[i] = s["normalisation"]["nadir"][i].get<double>();
-      }
-      const search::Point2 ref{s["reference_point"][0].get<double>(), s["reference_point"][1].get<double>()};
-      const auto* o0 = objectives::find_objective(objs[0]);
-      const auto* o1 = objectives::find_objective(objs[1]);
-      const int h0 = objective_col(history, objs[0]), h1 = objective_col(history, objs[1]);
-      std::vector<search::Point2> points;
-      for (std::size_t r = 0; r < history.rows.size(); ++r) {
-        const double a = history.value(r, h0), b = history.value(r, h1);
-        if (o0 && o1 && history.value(r, hf) == 1 && std::isfinite(a) && std::isfinite(b))
-          points.push_back(norm.normalise(search::Point2{objectives::as_minimised(*o0, a), objectives::as_minimised(*o1, b)}));
+    if (pareto && s.contains("hypervolume_trace")) {
+      const auto& trace = s["hypervolume_trace"];
+      for (std::size_t r = 0; r < trace.size(); ++r) {
         curve.x.push_back(double(r + 1));
-        curve.y.push_back(search::hypervolume_2d(points, ref));
+        curve.y.push_back(trace[r].get<double>());
       }
     } else if (!pareto) {
-      const auto* o0 = objectives::find_objective(objs[0]);
       const int h0 = objective_col(history, objs[0]);
+      const double sign = maximised[0] ? -1.0 : 1.0;  // smaller is better after the sign
       double best = std::nan("");
       for (std::size_t r = 0; r < history.rows.size(); ++r) {
         const double v = history.value(r, h0);
-        if (o0 && history.value(r, hf) == 1 && std::isfinite(v) &&
-            (std::isnan(best) || objectives::as_minimised(*o0, v) < objectives::as_minimised(*o0, best)))
+        if (history.value(r, hf) == 1 && std::isfinite(v) && (std::isnan(best) || sign * v < sign * best))
           best = v;
         curve.x.push_back(double(r + 1));
         curve.y.push_back(best);

@@ -331,12 +331,17 @@ void write_study_run(const study::Study& study, const study::StudyResult& r,
   nlohmann::json summary;
   summary["study"] = study.name;
   summary["objectives"] = study.objectives;
+  summary["objective_labels"] = r.objective_labels;
+  nlohmann::json senses = nlohmann::json::array();
+  for (bool m : r.objective_maximised) senses.push_back(m ? "maximise" : "minimise");
+  summary["objective_senses"] = senses;
   summary["fidelity"] = fidelity_json(study.fidelity);
   summary["cache"] = folder.cache_path.string();
   summary["model_version"] = study.model_version;
   if (pareto) {
     summary["hypervolume"] = r.hypervolume;
     summary["hypervolume_sweep"] = r.hypervolume_sweep;
+    summary["hypervolume_trace"] = r.hypervolume_trace;
     summary["reference_point"] = {r.reference_point[0], r.reference_point[1]};
     nlohmann::json norm = normalisation_json(r.normalisation);
     norm["widened_to_archive"] = r.anchors_widened;

@@ -101,8 +101,10 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
 
   // 1. Objectives resolved once.
   const ResolvedObjectives resolved = resolve_objectives(study);
-  for (std::size_t i = 0; i < resolved.objectives.size(); ++i)
+  for (std::size_t i = 0; i < resolved.objectives.size(); ++i) {
     result.objective_labels.push_back(resolved.label(i));
+    result.objective_maximised.push_back(resolved.objectives[i]->sense == objectives::Sense::kMaximise);
+  }
 
   // 2. The search problem: candidates closed once (memo), keyed by everything that changes them.
   CandidateMemo memo(study);
@@ -257,8 +259,17 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
         true);
   }
 
-  // 6. The history in study units.
+  // 6. The history in study units, and how the hypervolume grew along it.
   for (const auto& r : history) result.history.push_back(to_point(r, problem, tol, resolved, memo));
+  if (options.pareto) {
+    std::vector<search::Point2> seen;
+    for (const auto& r : history) {
+      if (r.feasible(problem, tol))
+        seen.push_back(result.normalisation.normalise(
+            search::Point2{r.outcome.objectives[0], r.outcome.objectives[1]}));
+      result.hypervolume_trace.push_back(search::hypervolume_2d(seen, result.reference_point));
+    }
+  }
   result.cached_total = cache.size();
   result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -64,6 +64,7 @@ struct StudyResult {
   std::string message;
   bool pareto = true;
   std::vector<std::string> objective_labels;  ///< "name [unit]", study order
+  std::vector<bool> objective_maximised;      ///< each objective's sense, study order
   std::string closure_key;                    ///< the design key the closure solves
   std::vector<Point> history;                 ///< every evaluation the search asked for, in order
   std::vector<std::size_t> front;             ///< indices into history: the front or the best design
@@ -75,6 +76,9 @@ struct StudyResult {
   long final_evaluations = 0;                 ///< fresh evaluations at the final fidelity
   // Pareto runs:
   double hypervolume = 0, hypervolume_sweep = 0, hypervolume_final = 0;
+  /// Hypervolume of the feasible evaluations among the first k + 1 of `history` (normalisation and
+  /// reference point of the result), k = 0 .. history.size() - 1.
+  std::vector<double> hypervolume_trace;
   search::Point2 reference_point{1.1, 1.1};
   search::Normalisation normalisation, final_normalisation;
   bool anchors_widened = false;

@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "io/checkpoint.hpp"
+#include "evaluate/checkpoint.hpp"
 
 using fgs::evaluate::RegenerationState;
 
@@ -41,7 +41,7 @@ RegenerationState sample_state() {
 
 TEST(Checkpoint, RoundTripsTheWholeState) {
   const RegenerationState s = sample_state();
-  const auto back = fgs::io::decode_checkpoint(fgs::io::encode_checkpoint(s, "k1"), "k1");
+  const auto back = fgs::evaluate::decode_checkpoint(fgs::evaluate::encode_checkpoint(s, "k1"), "k1");
   ASSERT_TRUE(back);
   EXPECT_EQ(back->day, 12);
   EXPECT_EQ(back->cells, s.cells);
@@ -62,16 +62,16 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
 }
 
 TEST(Checkpoint, OtherRunOrTruncatedFileIsIgnored) {
-  const std::string bytes = fgs::io::encode_checkpoint(sample_state(), "k1");
-  EXPECT_FALSE(fgs::io::decode_checkpoint(bytes, "k2"));
+  const std::string bytes = fgs::evaluate::encode_checkpoint(sample_state(), "k1");
+  EXPECT_FALSE(fgs::evaluate::decode_checkpoint(bytes, "k2"));
   for (std::size_t cut : {std::size_t(0), std::size_t(5), bytes.size() / 2, bytes.size() - 1})
-    EXPECT_FALSE(fgs::io::decode_checkpoint(bytes.substr(0, cut), "k1")) << cut;
-  EXPECT_FALSE(fgs::io::decode_checkpoint(bytes + "x", "k1"));
+    EXPECT_FALSE(fgs::evaluate::decode_checkpoint(bytes.substr(0, cut), "k1")) << cut;
+  EXPECT_FALSE(fgs::evaluate::decode_checkpoint(bytes + "x", "k1"));
 }
 
 TEST(Checkpoint, StableHashIsFnv1a) {
-  EXPECT_EQ(fgs::io::stable_hash(""), "cbf29ce484222325");
-  EXPECT_EQ(fgs::io::stable_hash("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(fgs::evaluate::stable_hash(""), "cbf29ce484222325");
+  EXPECT_EQ(fgs::evaluate::stable_hash("a"), "af63dc4c8601ec8c");
 }
 
 // Writes the seed corpus of the checkpoint fuzz target (tests/fuzz/corpus/checkpoint, key "fuzz"):
@@ -91,7 +91,7 @@ TEST(Checkpoint, DISABLED_WriteFuzzSeeds) {
       {"full.bin", &full}, {"empty.bin", &empty}, {"early.bin", &early}};
   for (const auto& [name, state] : seeds) {
     std::ofstream out(std::string(dir) + "/" + name, std::ios::binary);
-    const std::string bytes = fgs::io::encode_checkpoint(*state, "fuzz");
+    const std::string bytes = fgs::evaluate::encode_checkpoint(*state, "fuzz");
     out.write(bytes.data(), std::streamsize(bytes.size()));
   }
 }

@@ -1,11 +1,11 @@
-#include "io/checkpoint.hpp"
+#include "evaluate/checkpoint.hpp"
 
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <type_traits>
 
-namespace fgs::io {
+namespace fgs::evaluate {
 
 namespace {
 
@@ -90,7 +90,7 @@ std::string stable_hash(const std::string& text) {
   return buf;
 }
 
-std::string encode_checkpoint(const evaluate::RegenerationState& s, const std::string& key) {
+std::string encode_checkpoint(const RegenerationState& s, const std::string& key) {
   Writer w;
   w.bytes().append(kMagic, sizeof kMagic);
   w.str(key);
@@ -125,13 +125,13 @@ std::string encode_checkpoint(const evaluate::RegenerationState& s, const std::s
   return std::move(w.bytes());
 }
 
-std::optional<evaluate::RegenerationState> decode_checkpoint(const std::string& bytes, const std::string& key) {
+std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, const std::string& key) {
   if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) return std::nullopt;
   try {
     const std::string body = bytes.substr(sizeof kMagic);
     Reader r(body);
     if (r.str() != key) return std::nullopt;
-    evaluate::RegenerationState s;
+    RegenerationState s;
     s.day = r.pod<std::int32_t>();
     s.cells = r.vec<std::uint8_t>();
     const auto nh = r.pod<std::uint64_t>();
@@ -171,4 +171,4 @@ std::optional<evaluate::RegenerationState> decode_checkpoint(const std::string& 
   }
 }
 
-}  // namespace fgs::io
+}  // namespace fgs::evaluate
