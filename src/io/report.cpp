@@ -275,7 +275,8 @@ void inputs_section(Page& page, const json& extra_fidelity) {
     }
   if (extra_fidelity.is_object())
     for (const auto& [k, v] : extra_fidelity.items()) rows.push_back({"fidelity: " + k, "fidelity." + k, text_of(v)});
-  if (m.contains("wall_time_s")) rows.push_back({"wall time [s]", "wall_time_s", fmt(num(m, {"wall_time_s"}), 3)});
+  if (m.contains("wall_time_s"))
+    rows.push_back({"writing the run folder [s] (manifest wall_time_s)", "wall_time_s", fmt(num(m, {"wall_time_s"}), 3)});
   page.body << "<section id=\"inputs\"><h2>Inputs</h2>\n";
   kv_table(page.body, rows);
   for (const auto& [k, t] : long_texts)
@@ -692,7 +693,10 @@ void study_page(Page& page) {
     if (s.contains("reference_designs")) {
       std::size_t k = 0;
       for (const auto& ref : s["reference_designs"]) {
-        plot::Series rs{str(ref, "label"), {}, {}, plot::category_colour(3 + k++), true, false, plot::Marker::kSquare};
+        // Palette colours other than the front's blue, the final front's orange and the evaluations' grey.
+        static constexpr std::size_t kRefColours[] = {1, 2, 4, 5, 6, 8, 9};
+        plot::Series rs{str(ref, "label"), {}, {}, plot::category_colour(kRefColours[k++ % 7]), true, false,
+                        plot::Marker::kSquare};
         json lines = json::array();
         for (const char* prefix : {"", "final_"}) {
           const double y = num(ref, {(prefix + objs[0]).c_str()}), x = num(ref, {(prefix + objs[1]).c_str()});
