@@ -133,9 +133,10 @@ int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cac
     // E.g. srun without its MPI plugin, or mpirun of another MPI: each rank would run alone.
     throw core::InputError("", "", "",
                            "started as " + std::to_string(launch.size) + " tasks (" +
-                               launch.variable + ") but MPI sees " +
+                               launch.variable + ") but MPI's world has " +
                                std::to_string(session.size()) +
-                               " ranks: launch with the MPI fgscaffold was built with (srun "
+                               (session.size() == 1 ? " rank" : " ranks") +
+                               ": launch with the MPI fgscaffold was built with (srun "
                                "--mpi=pmix or pmi2, or its mpirun)");
   if (session.size() == 1)
     return run_here(common, load_checked_study(common, no_final), pareto, cache_option, nullptr);
