@@ -235,11 +235,13 @@ StrictDocument StrictDocument::from_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(st)) throw InputError(path, "", "", "not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "", std::string("cannot be opened for reading: ") + std::strerror(errno));
-  std::string text(kMaxBytes + 1, '\0');
-  in.read(text.data(), std::streamsize(text.size()));
+  std::string text;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, std::size_t(in.gcount()));
+    if (text.size() > kMaxBytes) throw InputError(path, "", "", "is larger than 16 MiB: not an input file");
+  }
   if (in.bad()) throw InputError(path, "", "", std::string("cannot be read: ") + std::strerror(errno));
-  text.resize(std::size_t(in.gcount()));
-  if (text.size() > kMaxBytes) throw InputError(path, "", "", "is larger than 16 MiB: not an input file");
   return from_string(text, path);
 }
 

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
+
 #include "core/error.hpp"
 #include "io/strict_toml.hpp"
 
@@ -56,4 +59,33 @@ TEST(StrictToml, MalformedAndMissingFile) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "no/such/file.toml: file not found");
   }
+}
+
+TEST(StrictToml, HugeFileIsRefusedUnread) {
+  const std::string path = std::string(FGS_BINARY_DIR) + "/test_strict_toml_huge.toml";
+  {
+    std::ofstream out(path, std::ios::binary);
+    const std::string line = "# " + std::string(1022, 'x') + "\n";
+    for (int i = 0; i < 17 * 1024; ++i) out << line;  // 17 MiB of comments
+  }
+  try {
+    StrictDocument::from_file(path);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.rule(), "is larger than 16 MiB: not an input file");
+  }
+  std::remove(path.c_str());
+}
+
+TEST(StrictToml, NonFiniteNumbersAreNamed) {
+  EXPECT_NE(error_of("height_mm = nan\n", read_basic).find("= nan: must be a finite number, in (0, 100]"), std::string::npos);
+  EXPECT_NE(error_of("height_mm = -inf\n", read_basic).find("= -inf: must be a finite number"), std::string::npos);
+  EXPECT_NE(error_of("height_mm = 1\n[profile]\npore_mm = [1, inf]\n", read_basic).find("profile.pore_mm[1]' = inf: must be a finite"),
+            std::string::npos);
+}
+
+TEST(StrictToml, MessagesStayOnOneLine) {
+  const std::string msg = error_of("height_mm = 1\nkind = \"a\\nb\"\n", read_basic);
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  EXPECT_NE(msg.find("\"a\\nb\""), std::string::npos) << msg;
 }
