@@ -15,7 +15,7 @@ jobs=${FGS_JOBS:-$(nproc)}
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(design defect study cache_line checkpoint)
 
-CXX=${FGS_FUZZ_CXX:-clang++} cmake -S tests/fuzz -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+CXX=${FGS_FUZZ_CXX:-clang++} cmake -S tests/fuzz -B build-fuzz >/dev/null
 cmake --build build-fuzz -j"$jobs" --target "${targets[@]/#/fuzz_}"
 
 status=0

@@ -57,7 +57,7 @@ Design read_design(const StrictTable& root) {
   // The name becomes file names in run folders (<name>.stl): it must not reach outside them.
   const bool safe = !d.name.empty() && d.name.size() <= 120 && d.name != "." && d.name != ".." &&
                     std::none_of(d.name.begin(), d.name.end(), [](char c) {
-                      return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20;
+                      return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
                     });
   if (!safe)
     root.fail("name", "\"" + d.name + "\"",
@@ -136,7 +136,7 @@ std::string quote(const std::string& s) {
     if (c == '"' || c == '\\') { out += '\\'; out += c; }
     else if (c == '\n') out += "\\n";
     else if (c == '\t') out += "\\t";
-    else if (static_cast<unsigned char>(c) < 0x20) {
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {  // TOML takes neither raw
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\u%04x", c);
       out += buf;

@@ -7,8 +7,8 @@
 #    found stays fixed.
 #  - As a project of its own, configured with clang (scripts/fuzz.sh does this):
 #      CXX=clang++ cmake -S tests/fuzz -B build-fuzz && cmake --build build-fuzz
-#    the targets are libFuzzer binaries with AddressSanitizer and UndefinedBehaviorSanitizer, and
-#    the whole project is compiled with coverage instrumentation for them.
+#    the targets are libFuzzer binaries with AddressSanitizer and UndefinedBehaviorSanitizer, the
+#    reader libraries (core, geometry, defect, search, io) instrumented for coverage.
 set(FGS_FUZZ_TARGETS design defect study cache_line checkpoint)
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
@@ -18,19 +18,25 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     message(FATAL_ERROR "libFuzzer targets need clang: configure with CXX=clang++")
   endif()
   if(NOT CMAKE_BUILD_TYPE)
-    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+    set(CMAKE_BUILD_TYPE Fuzz CACHE STRING "Build type" FORCE)
   endif()
-  set(FGS_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  add_compile_options(-fsanitize=fuzzer-no-link ${FGS_SANITIZE})
-  add_link_options(${FGS_SANITIZE})
+  # Light optimisation everywhere: the solvers are linked in (the study reader lives beside the study
+  # runner) but never run, and -O2 with sanitizers on them costs most of the build.
+  set(CMAKE_CXX_FLAGS_FUZZ "-O1 -g1")
   set(FGS_BUILD_TESTS OFF CACHE BOOL "" FORCE)
   set(FGS_BUILD_BENCH OFF CACHE BOOL "" FORCE)
   get_filename_component(FGS_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
   add_subdirectory(${FGS_ROOT} fgscaffold EXCLUDE_FROM_ALL)
+  # Coverage and sanitizers on the code the readers run; the physics modules stay plain.
+  set(FGS_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  foreach(lib fgs_core fgs_geometry fgs_defect fgs_search fgs_io)
+    target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${FGS_SANITIZE})
+  endforeach()
   foreach(target ${FGS_FUZZ_TARGETS})
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE fgs_io fgs_options)
-    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_compile_options(fuzz_${target} PRIVATE ${FGS_SANITIZE})
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer ${FGS_SANITIZE})
     target_compile_definitions(fuzz_${target} PRIVATE FGS_SOURCE_DIR="${FGS_ROOT}")
   endforeach()
 else()

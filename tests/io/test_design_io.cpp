@@ -159,3 +159,16 @@ TEST(DesignIo, ErrorsNameFileKeyValueAndRule) {
     EXPECT_EQ(err.file(), "no/such/design.toml");
   }
 }
+
+TEST(DesignIo, ControlCharactersInTextRoundTrip) {
+  // A DEL (U+007F) in the description was written raw into solved designs, which TOML forbids: the
+  // design.toml of `generate` did not load again (found by the design fuzz target's round trip).
+  std::string text = fgs::io::design_to_toml(fgs::io::parse_design(
+      "schema_version = 1\nname = \"d\"\ndescription = \"a\\u007Fb\\u0001c\"\n[envelope]\ndiameter_mm = 12.0\n"
+      "height_mm = 10.0\n[lattice]\ntype = \"cubic_square\"\ngrading = \"strut\"\ncell_mm = 2.0\n[profile]\n"
+      "family = \"uniform\"\npore_mm = 1.0\n[closure]\nvariable = \"cell_size\"\n",
+      "d.toml"));
+  const auto again = fgs::io::parse_design(text, "again.toml");
+  EXPECT_EQ(again.description, "a\x7f" "b\x01" "c");
+  EXPECT_EQ(fgs::io::design_to_toml(again), text);
+}
