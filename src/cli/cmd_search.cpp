@@ -155,8 +155,7 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
   io::StudyRunFolder folder{out_dir, cache_path, common.subcommand, common.threads};
   folder.before_commit = [](const std::filesystem::path& staged) {
     if (const std::string e = io::write_report_or_error(staged); !e.empty())
-      std::fprintf(stderr, "warning: %s
-", e.c_str());
+      std::fprintf(stderr, "warning: %s\n", e.c_str());
   };
   io::write_study_run(study, r, folder);
   progress(common,

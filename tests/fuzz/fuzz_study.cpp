@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
     const auto study = fgs::io::parse_study(text, "fuzz.toml", FGS_SOURCE_DIR "/designs/studies");
-    (void)fgs::io::apply_variables(study, fgs::io::variable_values(study, study.base));
+    (void)fgs::study::apply_variables(study, fgs::study::variable_values(study, study.base));
   } catch (const fgs::core::InputError&) {
   }
   return 0;
