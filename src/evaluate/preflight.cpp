@@ -35,7 +35,7 @@ double round_out(double x_mm, double h, double m, bool up) {
 
 std::string millions(double n) {
   char buf[48];
-  if (n >= 1e11) std::snprintf(buf, sizeof buf, "%.3g", n);
+  if (n >= 1e9) std::snprintf(buf, sizeof buf, "%.3g", n);
   else if (n >= 1e5) std::snprintf(buf, sizeof buf, "%.3g M", n / 1e6);
   else std::snprintf(buf, sizeof buf, "%.0f", n);
   return buf;

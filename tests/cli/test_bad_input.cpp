@@ -403,10 +403,12 @@ TEST_P(BadInput, ExitsTwoWithOneLineAndWritesNothing) {
     runner = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
   }
   const fs::path err = fs::path(FGS_BINARY_DIR) / "test_bad_input" / (c.name + ".stderr");
-  // Bounded, so that a case that is wrongly accepted fails instead of running a whole study.
   // FGS_BAD_INPUT_EXE: run the suite on another build (e.g. an older one, to count what it misses).
   const char* exe = std::getenv("FGS_BAD_INPUT_EXE") ? std::getenv("FGS_BAD_INPUT_EXE") : FGS_EXE;
-  const std::string cmd = "timeout -s KILL 120 " + runner + exe + " " + args + " > /dev/null 2> " + err.string();
+  // Bounded in time, so that a case that is wrongly accepted fails instead of running a whole study,
+  // and in address space (4 GB), so that a refusal must come before any large allocation.
+  const std::string cmd = "ulimit -v 4000000; timeout -s KILL 120 " + runner + exe + " " + args + " > /dev/null 2> " +
+                          err.string();
   const int status = std::system(cmd.c_str());
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   const std::string message = read_text(err);

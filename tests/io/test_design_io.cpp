@@ -162,7 +162,7 @@ TEST(DesignIo, ErrorsNameFileKeyValueAndRule) {
 
 TEST(DesignIo, ControlCharactersInTextRoundTrip) {
   // A DEL (U+007F) in the description was written raw into solved designs, which TOML forbids: the
-  // design.toml of `generate` did not load again (found by the design fuzz target's round trip).
+  // design.toml of `generate` did not load again (the round trip the design fuzz target checks).
   std::string text = fgs::io::design_to_toml(fgs::io::parse_design(
       "schema_version = 1\nname = \"d\"\ndescription = \"a\\u007Fb\\u0001c\"\n[envelope]\ndiameter_mm = 12.0\n"
       "height_mm = 10.0\n[lattice]\ntype = \"cubic_square\"\ngrading = \"strut\"\ncell_mm = 2.0\n[profile]\n"
