@@ -37,7 +37,12 @@ bool register_command(Command command) {
 }
 
 std::filesystem::path CommonOptions::run_dir() const {
-  if (!out.empty()) return out;
+  if (!out.empty()) {
+    // "--out runs/a/" is the folder runs/a: names made from it (runs/a.checkpoint) stay beside it.
+    std::filesystem::path p = out;
+    while (p.has_parent_path() && p.filename().empty() && p != p.root_path()) p = p.parent_path();
+    return p;
+  }
   return std::filesystem::path("results") /
          (std::filesystem::path(input).stem().string() + "-" + subcommand);
 }

@@ -26,6 +26,12 @@ std::string cause(int err) { return std::strerror(err); }
 
 fs::path parent_of(const fs::path& p) { return p.has_parent_path() ? p.parent_path() : fs::path("."); }
 
+/// `p` without trailing separators ("out/run/" names the folder "run" in "out").
+fs::path without_trailing_slash(fs::path p) {
+  while (p.has_parent_path() && p.filename().empty() && p != p.root_path()) p = p.parent_path();
+  return p;
+}
+
 /// Write `bytes` to a new file `p`; 0 on success, else the errno of the failure (the file is then
 /// removed). `fault` names the fault point passed half-way (core/fault.hpp).
 int write_whole(const fs::path& p, const std::string& bytes, bool sync, const char* fault) {
@@ -140,8 +146,9 @@ std::string read_file(const fs::path& path) {
 
 // ---------------------------------------------------------------- RunLock
 
-RunLock::RunLock(const fs::path& final_dir, const std::string& option) {
-  const std::string shown = final_dir.string();
+RunLock::RunLock(const fs::path& given, const std::string& option) {
+  const fs::path final_dir = without_trailing_slash(given);
+  const std::string shown = given.string();
   if (const std::string why = not_replaceable(final_dir); !why.empty())
     throw core::InputError("", option, shown, why);
   const fs::path dir = parent_of(final_dir);
@@ -210,7 +217,7 @@ RunLock::~RunLock() {
 // ---------------------------------------------------------------- RunFolder
 
 RunFolder::RunFolder(fs::path final_dir)
-    : final_(std::move(final_dir)), start_(std::chrono::steady_clock::now()) {
+    : final_(without_trailing_slash(std::move(final_dir))), start_(std::chrono::steady_clock::now()) {
   if (const std::string why = not_replaceable(final_); !why.empty())
     throw core::InputError(final_.string(), "", "", why);
   const fs::path parent = parent_of(final_);

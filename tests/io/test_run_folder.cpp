@@ -183,3 +183,17 @@ TEST(RunFolder, FilesStayInsideTheRunFolder) {
   EXPECT_FALSE(fs::exists(dir.parent_path() / "absolute.txt"));
   EXPECT_NO_THROW(run.write("sub/inside.txt", "x"));
 }
+
+TEST(RunFolder, TrailingSlashNamesTheSameFolder) {
+  const fs::path dir = scratch("slash");
+  {
+    fgs::io::RunLock lock(dir.string() + "/run/");
+    fgs::io::RunFolder run(dir.string() + "/run/");
+    run.write("manifest.json", "{}");
+    run.commit();
+    EXPECT_EQ(run.final_dir(), dir / "run");
+  }
+  EXPECT_TRUE(fs::exists(dir / "run" / "manifest.json"));
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename(), "run");
+  for (const auto& e : fs::directory_iterator(dir / "run")) EXPECT_EQ(e.path().filename(), "manifest.json");
+}
