@@ -295,7 +295,7 @@ std::vector<BadCase> cases() {
       {"FlagSeedTooLarge", {}, {}, {}, kGen + " --seed 18446744073709551616", {"'--seed' = 18446744073709551616"}},
       {"FlagReplicatesZero", {}, {}, {}, "evaluate {design} --replicates 0", {"'--replicates' = 0", "[1, 100]"}},
       {"FlagElementNotATile", {}, {}, {}, "evaluate {design} --defect {defect} --element-mm 0.3",
-       {"'--element-mm' = 0.3", "divisor of mesh.grid_multiple"}},
+       {"'--element-mm' = 0.3", "k dividing mesh.grid_multiple"}},
       {"FlagElementNan", {}, {}, {}, "evaluate {design} --element-mm nan", {"'--element-mm' = nan", "must be a number"}},
       {"FlagElementZero", {}, {}, {}, "evaluate {design} --element-mm 0", {"'--element-mm' = 0", "(0, 100]"}},
       {"FlagVoxelNegative", {}, {}, {}, kGen + " --voxel-mm -1", {"'--voxel-mm' = -1", "[0.005, 5]"}},

@@ -158,7 +158,7 @@ TEST(StudyIo, BayesTableIsStrictAndOnlyWithTheBayesMethod) {
   EXPECT_NE(error_of(with("batch_size = 2", "batch = 2")).find("batch"), std::string::npos);
   const std::string zero = error_of(with("batch_size = 2", "batch_size = 0"));
   EXPECT_NE(zero.find("batch_size"), std::string::npos) << zero;
-  EXPECT_NE(zero.find(">= 1"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("[1, 1000]"), std::string::npos) << zero;
   EXPECT_NE(error_of(with("acquisition = \"ehvi\"", "acquisition = \"ucb\"")).find("acquisition"),
             std::string::npos);
   EXPECT_NE(error_of(with("method = \"bayes\"", "method = \"epsilon\"")).find("[bayes]"),

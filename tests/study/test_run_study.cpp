@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -272,5 +273,10 @@ TEST(StudyRun, BayesStudyFindsAFrontWhateverTheThreadCount) {
   const study::StudyResult again = run_into(s, evaluator, root / "one", 2);
   EXPECT_EQ(calls.load(), 0) << "a rerun evaluated again";
   EXPECT_EQ(again.hypervolume, one.hypervolume);
-  EXPECT_EQ(fresh, 16);
+  // Every one of the 16 evaluations is paid for by the evaluator unless the cheap closure screened
+  // the candidate out first (feasibility before cost).
+  const long screened = std::count_if(one.history.begin(), one.history.end(),
+                                      [](const study::Point& p) { return !p.solved; });
+  EXPECT_EQ(one.evaluations, 16);
+  EXPECT_EQ(fresh + screened, 16);
 }
