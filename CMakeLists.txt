@@ -18,22 +18,25 @@ target_compile_options(fgs_options INTERFACE -Wall -Wextra -Wno-unused-parameter
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
-list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
-# fgs_module(<name> DEPS <targets...>): the library fgs_<name> from every .cpp in the current folder
-# (header-only while it has none), with src/ as include root and alias fgs::<name>.
+# Source policy: a module (and a test folder) is its folder, every .cpp in it, globbed with
+# CONFIGURE_DEPENDS so that an added file is picked up by the next build; io and cli, whose files are
+# few and named by role, list theirs. fgs_module(<name> DEPS <targets...> [PRIVATE_DEPS ...]
+# [PRIVATE_INCLUDES ...]) makes the library fgs_<name> (header-only while it has no .cpp), with
+# src/ as include root and alias fgs::<name>. DEPS are what its headers expose (PUBLIC); PRIVATE_DEPS
+# are used by its sources only (Ceres, NLopt, CHOLMOD) and do not reach its consumers' compile lines.
 function(fgs_module name)
-  cmake_parse_arguments(ARG "" "" "DEPS;INCLUDES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS;PRIVATE_INCLUDES" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(sources)
     add_library(fgs_${name} STATIC ${sources})
-    target_include_directories(fgs_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
-                               ${ARG_INCLUDES})
+    target_include_directories(fgs_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+    target_include_directories(fgs_${name} PRIVATE ${ARG_PRIVATE_INCLUDES})
     target_link_libraries(fgs_${name} PUBLIC fgs_options ${ARG_DEPS})
+    target_link_libraries(fgs_${name} PRIVATE ${ARG_PRIVATE_DEPS})
   else()
     add_library(fgs_${name} INTERFACE)
-    target_include_directories(fgs_${name} INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
-                               ${ARG_INCLUDES})
+    target_include_directories(fgs_${name} INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
     target_link_libraries(fgs_${name} INTERFACE fgs_options ${ARG_DEPS})
   endif()
   add_library(fgs::${name} ALIAS fgs_${name})

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -25,6 +26,7 @@
 #include "evaluate/preflight.hpp"
 #include "evaluate/regeneration.hpp"
 #include "evaluate/checkpoint.hpp"
+#include "evaluate/model_version.hpp"
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
@@ -38,22 +40,22 @@
 namespace fgs::cli {
 namespace {
 
+// The fidelity's defaults are evaluate::Fidelity's; the options below only name them on the command line.
 struct EvaluateOptions {
-  std::string defect = "designs/defects/ovine_femur_30mm.toml";
-  int days = 150;
+  std::string defect = kDefaultDefect;
+  int days = evaluate::Fidelity{}.horizon_days;
   int replicates = 1;
-  double element_mm = 1.0;
+  double element_mm = evaluate::Fidelity{}.fe_element_mm;
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
-  std::string stimulus = "poroelastic";
+  std::string stimulus = evaluate::to_string(evaluate::Fidelity{}.stimulus);
   int checkpoint_every = 10;
   std::vector<int> vti_days;
   bool fresh = false;
+  const CLI::Option* snapshot_option = nullptr;  // to tell explicit day lists from the defaults
+  const CLI::Option* vti_option = nullptr;
 };
-EvaluateOptions e_opts;
-CLI::Option* g_snapshot_option = nullptr;  // to tell explicit day lists from the defaults
-CLI::Option* g_vti_option = nullptr;
 
 // Tissue-map colours of the paper (Figures 4–5), by evaluate::map code.
 const std::vector<plot::Rgb> kPalette{
@@ -100,8 +102,7 @@ std::string lattice_window_vti(const defect::DefectModel& model, const std::vect
   return io::encode_vti(w, {{"label", &labels, 1}, {"cell", &window, 1}});
 }
 
-int run_evaluate(const CommonOptions& common) {
-  const EvaluateOptions opt = e_opts;
+int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   // 1. Inputs.
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
@@ -111,7 +112,7 @@ int run_evaluate(const CommonOptions& common) {
   if (opt.replicates < 1 || opt.replicates > 100)
     throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
   fe_factor_for(spec, opt.element_mm);  // rejects a size the lattice cannot tile
-  for (auto [option, list] : {std::pair{g_snapshot_option, &opt.snapshot_days}, std::pair{g_vti_option, &opt.vti_days}})
+  for (auto [option, list] : {std::pair{opt.snapshot_option, &opt.snapshot_days}, std::pair{opt.vti_option, &opt.vti_days}})
     if (option && option->count() > 0)
       for (int d : *list)
         if (d > opt.days)
@@ -148,10 +149,11 @@ int run_evaluate(const CommonOptions& common) {
   if (!c.feasible) throw core::InputError(common.input, "", "", "design infeasible: " + c.infeasible_reason);
 
   // 3–5. Day loop per replicate, checkpointed beside the run folder: an interrupted run started again
-  // with the same inputs resumes from its last checkpoint (the key covers everything but the horizon).
+  // with the same inputs and model version resumes from its last checkpoint (the key covers everything
+  // but the horizon).
   const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
   std::ostringstream key_text;
-  key_text << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
+  key_text << evaluate::kModelVersion << '|' << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
            << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
@@ -300,29 +302,30 @@ int run_evaluate(const CommonOptions& common) {
 
 const bool registered = register_command(
     {"evaluate", "coupled FE + agent-based bone regeneration of a design in the plated defect",
-     [](CLI::App& app) {
-       app.add_option("--defect", e_opts.defect, "defect file")->capture_default_str();
-       app.add_option("--days", e_opts.days, "days to simulate")
+     [](CLI::App& app) -> Runner {
+       auto opt = std::make_shared<EvaluateOptions>();
+       app.add_option("--defect", opt->defect, "defect file")->capture_default_str();
+       app.add_option("--days", opt->days, "days to simulate")
            ->check(integer_in("--days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
-       app.add_option("--replicates", e_opts.replicates, "seeds to run (seed, seed+1, ...)")
+       app.add_option("--replicates", opt->replicates, "seeds to run (seed, seed+1, ...)")
            ->check(integer_in("--replicates", 1, 100))->capture_default_str();
-       app.add_option("--element-mm", e_opts.element_mm, "FE element edge [mm] (lattice multiple)")
+       app.add_option("--element-mm", opt->element_mm, "FE element edge [mm] (lattice multiple)")
            ->check(number_in("--element-mm", 0.0, 100.0, true))->capture_default_str();
-       g_snapshot_option = app.add_option("--snapshot-days", e_opts.snapshot_days, "days of the tissue maps")
+       opt->snapshot_option = app.add_option("--snapshot-days", opt->snapshot_days, "days of the tissue maps")
                                ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
-       app.add_option("--strain", e_opts.strain, "octahedral shear strain definition")
+       app.add_option("--strain", opt->strain, "octahedral shear strain definition")
            ->check(one_of("--strain", {"tensor", "engineering"}))->capture_default_str();
-       app.add_option("--fluid-velocity", e_opts.velocity, "fluid velocity definition")
+       app.add_option("--fluid-velocity", opt->velocity, "fluid velocity definition")
            ->check(one_of("--fluid-velocity", {"darcy", "seepage"}))->capture_default_str();
-       app.add_option("--stimulus", e_opts.stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0; FE updates ~5x cheaper)")
+       app.add_option("--stimulus", opt->stimulus, "FE model of the stimulus: poroelastic (the paper's) or elastic (drained, v = 0; FE updates ~5x cheaper)")
            ->check(one_of("--stimulus", {"elastic", "poroelastic"}))->capture_default_str();
-       app.add_option("--checkpoint-every", e_opts.checkpoint_every, "days between checkpoints (0: none)")
+       app.add_option("--checkpoint-every", opt->checkpoint_every, "days between checkpoints (0: none)")
            ->check(integer_in("--checkpoint-every", 0, 10000))->capture_default_str();
-       g_vti_option = app.add_option("--vti-days", e_opts.vti_days, "days whose lattice (labels, cells) is written as .vti")
+       opt->vti_option = app.add_option("--vti-days", opt->vti_days, "days whose lattice (labels, cells) is written as .vti")
                           ->delimiter(',')->check(integer_in("--vti-days", 0, evaluate::Fidelity::kMaxHorizonDays));
-       app.add_flag("--fresh", e_opts.fresh, "ignore an existing checkpoint and start from day 0");
-     },
-     run_evaluate});
+       app.add_flag("--fresh", opt->fresh, "ignore an existing checkpoint and start from day 0");
+       return [opt](const CommonOptions& common) { return run_evaluate(common, *opt); };
+     }});
 
 }  // namespace
 }  // namespace fgs::cli

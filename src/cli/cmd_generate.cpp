@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <sstream>
 
 #include "cli/command.hpp"
@@ -37,9 +38,8 @@ struct GenerateOptions {
   double stl_voxel_mm = 0.0;  // 0: same as voxel_mm
   bool no_stl = false;
   bool no_vti = false;
+  const CLI::Option* stl_voxel_option = nullptr;  // to tell an explicit --stl-voxel-mm from the default
 };
-GenerateOptions g_opts;  // filled by CLI11 before run()
-CLI::Option* g_stl_voxel_option = nullptr;  // to tell an explicit --stl-voxel-mm from the default
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -65,16 +65,15 @@ std::vector<std::uint8_t> section(const core::Grid3& g, const std::vector<std::u
   return codes;
 }
 
-int run_generate(const CommonOptions& common) {
+int run_generate(const CommonOptions& common, const GenerateOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
   // 1. Inputs.
-  const GenerateOptions opt = g_opts;
   if (!(opt.voxel_mm >= 0.005 && opt.voxel_mm <= 5.0))
     throw core::InputError("", "--voxel-mm", io::format_number(opt.voxel_mm), "must be in [0.005, 5]");
   const double stl_h = opt.stl_voxel_mm > 0.0 ? opt.stl_voxel_mm : opt.voxel_mm;
   if (!(stl_h >= 0.005 && stl_h <= 5.0))
     throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm), "must be in [0.005, 5]");
-  if (opt.no_stl && g_stl_voxel_option && g_stl_voxel_option->count() > 0)
+  if (opt.no_stl && opt.stl_voxel_option && opt.stl_voxel_option->count() > 0)
     throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm),
                            "conflicts with --no-stl (no STL is written)");
   const geometry::Design design = io::load_design(common.input);
@@ -261,16 +260,17 @@ int run_generate(const CommonOptions& common) {
 
 const bool registered = register_command(Command{
     "generate", "solve the porosity closure, voxelise, write STL, .vti and pictures",
-    [](CLI::App& app) {
-      app.add_option("--voxel-mm", g_opts.voxel_mm, "voxel edge [mm] (default 0.1)")
+    [](CLI::App& app) -> Runner {
+      auto opt = std::make_shared<GenerateOptions>();
+      app.add_option("--voxel-mm", opt->voxel_mm, "voxel edge [mm] (default 0.1)")
           ->check(number_in("--voxel-mm", 0.005, 5.0));
-      g_stl_voxel_option = app.add_option("--stl-voxel-mm", g_opts.stl_voxel_mm,
-                                          "voxel edge of the STL [mm] (default: --voxel-mm)")
-                               ->check(number_in("--stl-voxel-mm", 0.005, 5.0));
-      app.add_flag("--no-stl", g_opts.no_stl, "do not write the STL");
-      app.add_flag("--no-vti", g_opts.no_vti, "do not write the .vti label image");
-    },
-    run_generate});
+      opt->stl_voxel_option = app.add_option("--stl-voxel-mm", opt->stl_voxel_mm,
+                                             "voxel edge of the STL [mm] (default: --voxel-mm)")
+                                  ->check(number_in("--stl-voxel-mm", 0.005, 5.0));
+      app.add_flag("--no-stl", opt->no_stl, "do not write the STL");
+      app.add_flag("--no-vti", opt->no_vti, "do not write the .vti label image");
+      return [opt](const CommonOptions& common) { return run_generate(common, *opt); };
+    }});
 
 }  // namespace
 }  // namespace fgs::cli

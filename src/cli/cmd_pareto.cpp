@@ -13,35 +13,21 @@
 // study's reference designs, designs/front_NN.toml, summary.json (hypervolume, reference point).
 // Under MPI (`mpirun -np N fgscaffold pareto study.toml`, or --mpi) the evaluations run on ranks
 // 1..N-1 and rank 0 keeps the search and the cache (docs/cluster.md).
+#include <memory>
+
 #include "cli/command.hpp"
+#include "cli/study_command.hpp"
 
 namespace fgs::cli {
 
-/// Defined in cmd_search.cpp.
-int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache,
-                      bool no_final, bool mpi);
-extern const char* const kMpiFlagHelp;
-
 namespace {
-struct ParetoCommandOptions {
-  std::string cache;
-  bool no_final = false;
-  bool mpi = false;
-};
-ParetoCommandOptions pareto_opts;
-
 const bool registered = register_command({
     "pareto",
     "Pareto front of a study's two objectives (epsilon-constraint sweep, archive, hypervolume)",
-    [](CLI::App& app) {
-      app.add_option("--cache", pareto_opts.cache, "evaluation cache file (default <out>.cache)");
-      app.add_flag("--no-final", pareto_opts.no_final,
-                   "skip the re-evaluation of the front at the final fidelity");
-      app.add_flag("--mpi", pareto_opts.mpi, kMpiFlagHelp);
-    },
-    [](const CommonOptions& common) {
-      return run_study_command(common, true, pareto_opts.cache, pareto_opts.no_final,
-                               pareto_opts.mpi);
+    [](CLI::App& app) -> Runner {
+      auto opt = std::make_shared<StudyCommandOptions>();
+      add_study_options(app, *opt, "skip the re-evaluation of the front at the final fidelity");
+      return [opt](const CommonOptions& common) { return run_study_command(common, true, *opt); };
     },
 });
 }  // namespace

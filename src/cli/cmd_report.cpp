@@ -25,7 +25,7 @@ int run_report(const CommonOptions& common) {
 }
 
 const bool registered = register_command(
-    {"report", "rebuild report.html of a run folder (the input is the folder)", [](CLI::App&) {}, run_report});
+    {"report", "rebuild report.html of a run folder (the input is the folder)", [](CLI::App&) -> Runner { return run_report; }});
 
 }  // namespace
 }  // namespace fgs::cli

@@ -19,11 +19,14 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <optional>
+#include <utility>
 
 #include "cli/command.hpp"
 #include "cli/progress.hpp"
+#include "cli/study_command.hpp"
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "io/report.hpp"
@@ -35,32 +38,18 @@
 
 namespace fgs::cli {
 
-/// Help of the --mpi flag of `search` and `pareto` (declared in cmd_pareto.cpp too).
-extern const char* const kMpiFlagHelp;
+namespace {
 const char* const kMpiFlagHelp =
     "evaluate on MPI ranks: rank 0 runs the study, the others evaluate (implied when started by "
     "mpirun or srun)";
 
-namespace {
-struct StudyCommandOptions {
-  std::string cache;
-  bool no_final = false;
-  bool mpi = false;
-};
-StudyCommandOptions search_opts;
-
-void add_search_options(CLI::App& app) {
-  app.add_option("--cache", search_opts.cache, "evaluation cache file (default <out>.cache)");
-  app.add_flag("--no-final", search_opts.no_final, "skip the re-evaluation at the final fidelity");
-  app.add_flag("--mpi", search_opts.mpi, kMpiFlagHelp);
-}
-
 /// The study of common.input and the defect and design files it names, checked against each other
-/// by the reader (every rank of a farm loads it the same way).
+/// by the reader (every rank of a farm loads it the same way). With --seed S, each fidelity's n seeds
+/// become S, S + 1, ..., S + n - 1 (as evaluate's replicates); without it, the study file's.
 study::Study load_checked_study(const CommonOptions& common, bool no_final) {
   study::Study study = io::load_study(common.input);
   if (no_final) study.final_fidelity.reset();
-  return study;
+  return common.seed_given ? study::with_seeds_from(std::move(study), common.seed) : study;
 }
 
 /// Run `study` in this process (evaluations on its threads, or on `farm`'s workers), with the cache
@@ -230,8 +219,15 @@ int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cac
 
 /// Shared by `search` and `pareto`: run the study named by common.input with the coupled evaluator,
 /// in this process or, under MPI, on a farm of ranks.
-int run_study_command(const CommonOptions& common, bool pareto, const std::string& cache_option,
-                      bool no_final, bool mpi) {
+void add_study_options(CLI::App& app, StudyCommandOptions& opt, const std::string& no_final_help) {
+  app.add_option("--cache", opt.cache, "evaluation cache file (default <out>.cache)");
+  app.add_flag("--no-final", opt.no_final, no_final_help);
+  app.add_flag("--mpi", opt.mpi, kMpiFlagHelp);
+}
+
+int run_study_command(const CommonOptions& common, bool pareto, const StudyCommandOptions& opt) {
+  const std::string& cache_option = opt.cache;
+  const bool no_final = opt.no_final, mpi = opt.mpi;
   const study::MpiLaunch launch = study::detect_mpi_launch();
   if (!study::mpi_available()) {
     if (mpi) throw core::InputError("", "--mpi", "", "this build has no MPI");
@@ -249,10 +245,10 @@ namespace {
 const bool registered = register_command({
     "search",
     "single-objective design search of a study (first objective, under its constraints)",
-    add_search_options,
-    [](const CommonOptions& common) {
-      return run_study_command(common, false, search_opts.cache, search_opts.no_final,
-                               search_opts.mpi);
+    [](CLI::App& app) -> Runner {
+      auto opt = std::make_shared<StudyCommandOptions>();
+      add_study_options(app, *opt, "skip the re-evaluation at the final fidelity");
+      return [opt](const CommonOptions& common) { return run_study_command(common, false, *opt); };
     },
 });
 }  // namespace

@@ -8,6 +8,7 @@
 // 99th / 99.9th volume percentiles, peak location and quadrant), 7 stress.json, x–z / y–z maps, .vti.
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "cli/command.hpp"
 #include "cli/fe_resolution.hpp"
@@ -30,13 +31,12 @@ namespace fgs::cli {
 namespace {
 
 struct StressOptions {
-  std::string defect = "designs/defects/ovine_femur_30mm.toml";
+  std::string defect = kDefaultDefect;
   double element_mm = 0.0;  // 0: the defect file's mesh.fe_factor
   double tolerance = 1e-8;
   bool jacobi = false;
   bool no_vti = false;
 };
-StressOptions s_opts;
 
 nlohmann::json report_json(const defect::StressReport& r) {
   return {{"max_MPa", r.max_MPa},
@@ -48,8 +48,7 @@ nlohmann::json report_json(const defect::StressReport& r) {
           {"scaffold_volume_mm3", r.scaffold_volume_mm3}};
 }
 
-int run_stress(const CommonOptions& common) {
-  const StressOptions opt = s_opts;
+int run_stress(const CommonOptions& common, const StressOptions& opt) {
   // 1. Inputs.
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
@@ -148,16 +147,17 @@ int run_stress(const CommonOptions& common) {
 
 const bool registered = register_command(
     {"stress", "von Mises stress of the scaffold in the plated defect",
-     [](CLI::App& app) {
-       app.add_option("--defect", s_opts.defect, "defect file")->capture_default_str();
-       app.add_option("--element-mm", s_opts.element_mm, "FE element edge [mm] (default: the defect file's)")
+     [](CLI::App& app) -> Runner {
+       auto opt = std::make_shared<StressOptions>();
+       app.add_option("--defect", opt->defect, "defect file")->capture_default_str();
+       app.add_option("--element-mm", opt->element_mm, "FE element edge [mm] (default: the defect file's)")
            ->check(number_in("--element-mm", 0.0, 100.0));
-       app.add_option("--tolerance", s_opts.tolerance, "PCG relative tolerance")
+       app.add_option("--tolerance", opt->tolerance, "PCG relative tolerance")
            ->check(number_in("--tolerance", 0.0, 1.0, true))->capture_default_str();
-       app.add_flag("--jacobi", s_opts.jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
-       app.add_flag("--no-vti", s_opts.no_vti, "skip the .vti field file");
-     },
-     run_stress});
+       app.add_flag("--jacobi", opt->jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
+       app.add_flag("--no-vti", opt->no_vti, "skip the .vti field file");
+       return [opt](const CommonOptions& common) { return run_stress(common, *opt); };
+     }});
 
 }  // namespace
 }  // namespace fgs::cli

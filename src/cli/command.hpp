@@ -1,6 +1,7 @@
 #pragma once
 /// The subcommand table. Each cmd_<name>.cpp defines one Command and registers it at static
-/// initialisation, so adding a subcommand is adding a file.
+/// initialisation, so adding a subcommand is adding a file. A command's own options live in the
+/// runner its attach step returns (no option globals).
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
@@ -15,7 +16,10 @@ struct CommonOptions {
   std::string input;     ///< the input TOML (design, defect or study)
   std::string out;       ///< run folder; empty: results/<input stem>-<subcommand>
   int threads = 0;       ///< 0: all cores
+  /// The ABM random seed of the first replicate; replicates and a study's seed list run seed,
+  /// seed + 1, ... (a study keeps its file's seeds unless --seed is given).
   std::uint64_t seed = 1;
+  bool seed_given = false;  ///< --seed was on the command line
   bool quiet = false;
   std::string subcommand;
 
@@ -23,14 +27,19 @@ struct CommonOptions {
   std::filesystem::path run_dir() const;
 };
 
+/// Runs a subcommand; returns the exit status. May throw core::InputError (exit 2) or std::exception
+/// (exit 1).
+using Runner = std::function<int(const CommonOptions&)>;
+
 struct Command {
   std::string name;
   std::string description;
-  /// Add the subcommand's own options (values stored by the command file itself).
-  std::function<void(CLI::App&)> add_options;
-  /// Run; returns the exit status. May throw core::InputError (exit 2) or std::exception (exit 1).
-  std::function<int(const CommonOptions&)> run;
+  /// Add the subcommand's own options to `app` and return the runner that owns their values.
+  std::function<Runner(CLI::App&)> attach;
 };
+
+/// The defect of `evaluate` and `stress` when --defect is not given.
+inline constexpr const char* kDefaultDefect = "designs/defects/ovine_femur_30mm.toml";
 
 /// Register a command; returns true so it can initialise a static.
 bool register_command(Command command);

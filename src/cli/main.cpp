@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <vector>
 
 #include "cli/command.hpp"
 #include "cli/option_checks.hpp"
@@ -105,6 +106,8 @@ int main(int argc, char** argv) {
   CommonOptions common;
   double max_memory_gb = 0;
   std::int64_t seed = 1;
+  std::map<std::string, Runner> runners;
+  std::vector<CLI::Option*> seed_options;
   for (auto& [name, command] : table()) {
     CLI::App* sub = app.add_subcommand(name, command.description);
     sub->add_option("input", common.input, "input TOML file")->required();
@@ -112,12 +115,14 @@ int main(int argc, char** argv) {
     sub->add_option("--threads", common.threads, "worker threads (0: all cores)")
         ->check(integer_in("--threads", 0, 1024));
     // Read signed, so that "-5" is refused instead of wrapping to a huge unsigned seed.
-    sub->add_option("--seed", seed, "random seed")->check(integer_in("--seed", 0, 9000000000000000));
+    seed_options.push_back(
+        sub->add_option("--seed", seed, "ABM random seed of the first replicate (others: seed + 1, ...)")
+            ->check(integer_in("--seed", 0, 9000000000000000)));
     sub->add_option("--max-memory-gb", max_memory_gb,
                     "refuse to start when the estimated peak memory exceeds this (default: the memory available)")
         ->check(number_in("--max-memory-gb", 0.0, 1e6, true));
     sub->add_flag("--quiet", common.quiet, "no progress output");
-    command.add_options(*sub);
+    runners[name] = command.attach(*sub);
   }
   // The subcommand named on the command line, for messages (CLI11 has not parsed yet when it fails).
   std::string named;
@@ -141,6 +146,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   common.seed = std::uint64_t(seed);
+  for (const CLI::Option* o : seed_options) common.seed_given = common.seed_given || o->count() > 0;
   fgs::core::set_memory_limit_bytes(max_memory_gb * 1e9);
   for (auto& [name, command] : table()) {
     if (!app.got_subcommand(name)) continue;
@@ -148,7 +154,7 @@ int main(int argc, char** argv) {
     if (common.threads > 0) omp_set_num_threads(common.threads);
     if (kStopsCleanly.count(name)) fgs::core::install_stop_handlers();
     try {
-      return command.run(common);
+      return runners.at(name)(common);
     } catch (const fgs::core::InputError& e) {
       std::cerr << "error: " << e.what() << "\n";
       return 2;

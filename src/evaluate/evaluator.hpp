@@ -33,7 +33,7 @@ enum class StimulusModel {
 /// How expensive an evaluation is. Search calls the reduced horizon hundreds of times.
 struct Fidelity {
   int horizon_days = 150;        ///< days simulated (0: day-0 stress only)
-  double fe_element_mm = 0.5;    ///< FE element edge [mm]; an integer multiple of lattice_mm
+  double fe_element_mm = 1.0;    ///< FE element edge [mm] of the day loop; a multiple of lattice_mm
   double lattice_mm = 0.1;       ///< ABM lattice spacing [mm]
   /// Element edge of the day-0 stress analysis [mm] (0: fe_element_mm). The stress percentiles
   /// converge with the mesh only from about 0.5 mm (results/paper/README.md), while the day loop's
@@ -59,10 +59,5 @@ const char* to_string(StimulusModel model);
 
 /// Progress callback: one human-readable line (day, ingrowth so far, time left).
 using ProgressFn = std::function<void(const std::string&)>;
-
-/// Evaluate `design` in `defect` at `fidelity`. Never throws for an infeasible design: returns
-/// feasible = false with the limiting rule.
-Evaluation evaluate_design(const geometry::Design& design, const defect::DefectSpec& defect,
-                           const Fidelity& fidelity, const ProgressFn& progress = {});
 
 }  // namespace fgs::evaluate

@@ -352,24 +352,4 @@ const char* to_string(StimulusModel model) {
   return model == StimulusModel::kPoroelastic ? "poroelastic" : "elastic";
 }
 
-Evaluation evaluate_design(const geometry::Design& design, const defect::DefectSpec& defect,
-                           const Fidelity& fidelity, const ProgressFn& progress) {
-  const auto t0 = Clock::now();
-  ScaffoldCase c = build_case(design, defect);
-  if (!c.feasible) {
-    Evaluation ev;
-    ev.feasible = false;
-    ev.infeasible_reason = c.infeasible_reason;
-    ev.horizon_days = fidelity.horizon_days;
-    ev.porosity_target = c.closure.target_porosity;
-    ev.wall_time_s = since(t0);
-    return ev;
-  }
-  RegenerationOptions opt;
-  opt.fidelity = fidelity;
-  Evaluation ev = run_regeneration(c, opt, progress).evaluation;
-  ev.wall_time_s = since(t0);
-  return ev;
-}
-
 }  // namespace fgs::evaluate

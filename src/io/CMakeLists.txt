@@ -2,8 +2,8 @@
 # and their report.html.
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-file(GLOB FGS_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(fgs_io STATIC ${FGS_IO_SOURCES})
+add_library(fgs_io STATIC csv.cpp defect_io.cpp design_io.cpp report.cpp run_folder.cpp stl.cpp
+                          strict_toml.cpp study_io.cpp vti.cpp)
 add_library(fgs::io ALIAS fgs_io)
 target_compile_definitions(fgs_io PUBLIC FGS_VERSION="${PROJECT_VERSION}")
 target_link_libraries(fgs_io PUBLIC fgs_core fgs_plot nlohmann_json::nlohmann_json)

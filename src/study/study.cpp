@@ -143,6 +143,13 @@ std::string variable_key_rule(const Design& base, const std::string& key) {
   return "";
 }
 
+Study with_seeds_from(Study study, std::uint64_t first) {
+  for (Fidelity* f : {&study.fidelity, study.final_fidelity ? &*study.final_fidelity : nullptr})
+    if (f)
+      for (std::size_t i = 0; i < f->seeds.size(); ++i) f->seeds[i] = first + i;
+  return study;
+}
+
 Design apply_variables(const Study& study, std::span<const double> x) {
   Design d = study.base;
   for (std::size_t i = 0; i < study.variables.size() && i < x.size(); ++i)

@@ -91,6 +91,9 @@ std::string closure_key(const geometry::Design& design);
 double closure_value(const geometry::Design& design);
 /// The base design with x (one value per study variable) applied.
 geometry::Design apply_variables(const Study& study, std::span<const double> x);
+/// The study with each fidelity's n seeds replaced by first, first + 1, ..., first + n - 1 (what
+/// --seed means in every subcommand: the first ABM seed, the next ones counted up from it).
+Study with_seeds_from(Study study, std::uint64_t first);
 /// The study variables' values in `design` (e.g. the base design as a start point).
 std::vector<double> variable_values(const Study& study, const geometry::Design& design);
 /// Empty if `name` is a registered objective, else the rule naming the registered ones.

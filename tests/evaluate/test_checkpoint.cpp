@@ -75,8 +75,8 @@ TEST(Checkpoint, StableHashIsFnv1a) {
 }
 
 // Writes the seed corpus of the checkpoint fuzz target (tests/fuzz/corpus/checkpoint, key "fuzz"):
-//   FGS_WRITE_FUZZ_SEEDS=tests/fuzz/corpus/checkpoint build/tests/io/test_io \
-//     --gtest_also_run_disabled_tests --gtest_filter=Checkpoint.DISABLED_WriteFuzzSeeds
+//   FGS_WRITE_FUZZ_SEEDS=tests/fuzz/corpus/checkpoint build/tests/evaluate/test_evaluate
+//       --gtest_also_run_disabled_tests --gtest_filter=Checkpoint.DISABLED_WriteFuzzSeeds
 TEST(Checkpoint, DISABLED_WriteFuzzSeeds) {
   const char* dir = std::getenv("FGS_WRITE_FUZZ_SEEDS");
   ASSERT_NE(dir, nullptr);

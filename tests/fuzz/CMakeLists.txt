@@ -8,7 +8,8 @@
 #  - As a project of its own, configured with clang (scripts/fuzz.sh does this):
 #      CXX=clang++ cmake -S tests/fuzz -B build-fuzz && cmake --build build-fuzz
 #    the targets are libFuzzer binaries with AddressSanitizer and UndefinedBehaviorSanitizer, the
-#    reader libraries (core, geometry, defect, search, io) instrumented for coverage.
+#    reader libraries (core, geometry, defect, search, io, and evaluate for the checkpoint decoder)
+#    instrumented for coverage.
 set(FGS_FUZZ_TARGETS design defect study cache_line checkpoint)
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
@@ -29,7 +30,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_subdirectory(${FGS_ROOT} fgscaffold EXCLUDE_FROM_ALL)
   # Coverage and sanitizers on the code the readers run; the physics modules stay plain.
   set(FGS_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  foreach(lib fgs_core fgs_geometry fgs_defect fgs_search fgs_io)
+  foreach(lib fgs_core fgs_geometry fgs_defect fgs_search fgs_io fgs_evaluate)
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${FGS_SANITIZE})
   endforeach()
   foreach(target ${FGS_FUZZ_TARGETS})

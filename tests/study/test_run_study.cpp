@@ -20,8 +20,6 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path kStudies = fs::path(FGS_SOURCE_DIR) / "designs" / "studies";
 
-std::string read(const fs::path& p) { return io::read_file(p); }
-
 /// Cheap analytic stand-in for the evaluator: larger pores give more ingrowth and more stress.
 evaluate::Evaluation stand_in(const geometry::Design& d, const evaluate::Fidelity& f,
                               std::atomic<long>* calls) {
@@ -279,4 +277,15 @@ TEST(StudyRun, BayesStudyFindsAFrontWhateverTheThreadCount) {
                                       [](const study::Point& p) { return !p.solved; });
   EXPECT_EQ(one.evaluations, 16);
   EXPECT_EQ(fresh + screened, 16);
+}
+
+TEST(StudyRun, SeedsFromTheFirstSeedKeepTheirCountAndChangeTheKey) {
+  // --seed S in search and pareto: each fidelity's seed list counts up from S, like evaluate's replicates.
+  study::Study s = io::load_study((kStudies / "femur_poroelastic.toml").string());
+  s.fidelity.seeds = {1, 2, 3};
+  const study::Study shifted = study::with_seeds_from(s, 7);
+  EXPECT_EQ(shifted.fidelity.seeds, (std::vector<std::uint64_t>{7, 8, 9}));
+  if (s.final_fidelity) EXPECT_EQ(shifted.final_fidelity->seeds.front(), 7u);
+  EXPECT_NE(study::study_cache_key(s, nullptr, {}, s.fidelity),
+            study::study_cache_key(shifted, nullptr, {}, shifted.fidelity));
 }
