@@ -125,6 +125,7 @@ void RegenerationOptions::validate() const {
   if (!(ramp_time_s > 0)) bad("ramp_time_s", ramp_time_s, "must be > 0");
   if (ramp_steps < 1 || ramp_steps > 100) bad("ramp_steps", ramp_steps, "must be in [1, 100]");
   poro.validate();
+  poro_reuse.validate();
   elastic.validate();
 }
 
@@ -195,6 +196,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   std::vector<float> stimulus;  // per element; empty until the first FE update
   fem::PoroelasticSolution last;
   bool have_last = false;
+  // The poroelastic updates: one grid, slowly changing properties (PoroelasticReuse).
+  fem::PoroelasticSequence poro(opt.poro, opt.poro_reuse);
   const auto scaffold_fraction = day0.scaffold_fraction;
   const auto pore_fraction =
       defect::label_fraction(model.lattice, model.labels, k, std::uint8_t(core::Label::kPore));
@@ -211,6 +214,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     last.displacement_mm = r->last_displacement_mm;
     last.pressure_MPa = r->last_pressure_MPa;
     have_last = r->have_last;
+    if (have_last && fid.stimulus == StimulusModel::kPoroelastic) poro.set_warm_start(last);
     const double setup_s = run.setup_s;
     run = r->run;
     run.setup_s += setup_s;
@@ -245,7 +249,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       if (fid.stimulus == StimulusModel::kPoroelastic) {
         const fem::PoroelasticProblem problem =
             defect::make_poroelastic_problem(model, k, avg, opt.ramp_time_s, opt.ramp_steps);
-        fem::PoroelasticSolution sol = solve_poroelastic(problem, opt.poro, have_last ? &last : nullptr);
+        if (opt.on_poroelastic_problem) opt.on_poroelastic_problem(day, problem);
+        fem::PoroelasticSolution sol = poro.solve(problem);
         if (sol.status != core::SolveStatus::kConverged)
           throw std::runtime_error("poroelastic solve did not converge on day " + std::to_string(day) +
                                    " (relative residual " + std::to_string(sol.relative_residual) + ")");

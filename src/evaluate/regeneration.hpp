@@ -24,11 +24,15 @@ struct RegenerationOptions {
   Fidelity fidelity;
   abm::AbmOptions abm;                ///< rates and rule options (abm.seed is set from fidelity.seed)
   fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
+  fem::PoroelasticReuse poro_reuse;   ///< what one FE update's solve carries to the next
   fem::SolverOptions elastic;         ///< day-0 stress solve and the elastic stimulus solves
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
   int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
   std::vector<int> snapshot_days;     ///< days whose x–z mid-plane tissue map is kept
+  /// Called with each poroelastic FE update's problem (day, problem) before it is solved, for solver
+  /// studies on the loop's real sequence of problems (bench/fem/bench_poro_updates); empty: not called.
+  std::function<void(int, const fem::PoroelasticProblem&)> on_poroelastic_problem;
   /// Throws core::InputError naming the field.
   void validate() const;
 };

@@ -11,6 +11,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -107,6 +108,38 @@ void PoroelasticOptions::validate() const {
   multigrid.validate();
 }
 
+using Cholmod = Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>;
+
+/// The MINRES preconditioner of a stepper: the displacement block's multigrid hierarchy (or Jacobi
+/// diagonal) and the pressure block's factor. PoroelasticSequence hands it to the stepper of the next
+/// problem, which either uses it as it is (numeric reuse) or rebuilds it, keeping the pressure factor's
+/// symbolic analysis (fill-reducing ordering, supernodes) while the matrix pattern is unchanged.
+struct PoroPreconditioner {
+  std::vector<double> inv_kdiag;
+  std::unique_ptr<ElasticSolver> mg;
+  std::unique_ptr<Eigen::IncompleteCholesky<double, Eigen::Lower>> pic;
+  std::unique_ptr<Cholmod> pchol;
+  double dt = -1.0;            // step length the numeric part was built for; -1: to be built
+  std::size_t nu = 0, np = 0;  // unknowns it was built for
+  std::vector<int> outer, inner;  // pattern of the matrix pchol analysed (CSC, lower triangle)
+  std::uint64_t built_by = 0;     // id of the stepper that built the numeric part (0: none)
+  int builds = 0, analyses = 0;   // numeric builds and symbolic analyses so far
+  // Drops the numeric part; pchol stays as the holder of its symbolic analysis.
+  void invalidate() {
+    dt = -1.0;
+    built_by = 0;
+    mg.reset();
+    pic.reset();
+    inv_kdiag.clear();
+  }
+};
+
+// Ids of steppers (PoroPreconditioner::built_by), unique within the process.
+std::uint64_t next_stepper_id() {
+  static std::atomic<std::uint64_t> next{1};
+  return next++;
+}
+
 struct PoroelasticStepper::Impl {
   PoroelasticProblem prob;
   PoroelasticOptions opt;
@@ -140,12 +173,9 @@ struct PoroelasticStepper::Impl {
   // Direct solver cache.
   double cached_dt = -1.0;
   std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>> ldlt;
-  // MINRES preconditioner cache.
-  std::vector<double> inv_kdiag;
-  std::unique_ptr<ElasticSolver> mg;
-  std::unique_ptr<Eigen::IncompleteCholesky<double, Eigen::Lower>> pic;
-  std::unique_ptr<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>> pchol;
-  double pic_dt = -1.0;
+  // MINRES preconditioner (shared with the steppers of later problems by PoroelasticSequence).
+  std::shared_ptr<PoroPreconditioner> pc = std::make_shared<PoroPreconditioner>();
+  std::uint64_t id = next_stepper_id();
   // Work vectors of apply() and precondition() (full displacement, pressure); not for concurrent use.
   mutable std::vector<double> work_u, work_y, work_p, work_ap, work_gu;
   std::vector<double> lam_pc;      // per element: lambda of the preconditioner's displacement block
@@ -438,9 +468,20 @@ void PoroelasticStepper::Impl::factor_direct(double dt) {
 }
 
 void PoroelasticStepper::Impl::build_preconditioner(double dt) {
+  PoroPreconditioner& P = *pc;
+  if (P.dt == dt && P.nu == nu && P.np == np) return;  // built for this step length (or reused as is)
   const double cap = opt.preconditioner_max_poisson;
-  if (pic_dt != dt) lam_pc = lam;
-  if (cap > 0.0 && pic_dt != dt) {
+  // The drained displacement block (cap 0) of this stepper's problem does not depend on dt.
+  const bool keep_block = cap == 0.0 && P.built_by == id;
+  std::unique_ptr<ElasticSolver> mg_kept;
+  std::vector<double> inv_kdiag_kept;
+  if (keep_block) mg_kept = std::move(P.mg), inv_kdiag_kept = std::move(P.inv_kdiag);
+  P.invalidate();
+  P.mg = std::move(mg_kept);
+  P.inv_kdiag = std::move(inv_kdiag_kept);
+  ++P.builds;
+  lam_pc = lam;
+  if (cap > 0.0) {
     // Stiffened (towards undrained) moduli for the preconditioner; the Schur term follows them.
     const double vol = h * h * h;
     ElasticProblem stiff = prob.solid;
@@ -454,18 +495,15 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
       d_schur[i] = a * a * vol / (lam_new + 2.0 * mu[e]);
       lam_pc[e] = lam_new;
     }
-    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) mg = std::make_unique<ElasticSolver>(stiff, opt.multigrid);
+    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) P.mg = std::make_unique<ElasticSolver>(stiff, opt.multigrid);
   }
-  if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !mg) {
-    mg = std::make_unique<ElasticSolver>(prob.solid, opt.multigrid);
+  if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !P.mg) {
+    P.mg = std::make_unique<ElasticSolver>(prob.solid, opt.multigrid);
   }
-  if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && inv_kdiag.size() != nu) {
-    inv_kdiag = stiffness_diagonal(lam);
-    for (auto& v : inv_kdiag) v = 1.0 / v;
+  if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && P.inv_kdiag.size() != nu) {
+    P.inv_kdiag = stiffness_diagonal(lam);
+    for (auto& v : P.inv_kdiag) v = 1.0 / v;
   }
-  if ((pic || pchol) && pic_dt == dt) return;
-  pic.reset();
-  pchol.reset();
   // Pressure block: A (= S + dt H) plus the Schur term of the chosen approximation.
   std::vector<Eigen::Triplet<double, int>> trip;
   trip.reserve(np * 4);
@@ -503,18 +541,39 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
   m.setFromTriplets(trip.begin(), trip.end());
   if (sparse) m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
+  m.makeCompressed();
+  bool factored = false;
   if (schur == PoroSchurApproximation::kSparse && np > 0) {
-    pchol = std::make_unique<Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>>();
-    pchol->setMode(Eigen::CholmodSupernodalLLt);
     core::use_single_threaded_blas();
-    pchol->compute(m);
-    if (pchol->info() != Eigen::Success) pchol.reset();  // not positive definite in floating point
+    // The ordering and supernodes depend on the pattern only: a new analysis only for a new pattern
+    // (the numeric factor is then the same as after a fresh analysis).
+    const int* op = m.outerIndexPtr();
+    const int* ip = m.innerIndexPtr();
+    const bool same = P.pchol && P.outer.size() == std::size_t(m.outerSize()) + 1 &&
+                      P.inner.size() == std::size_t(m.nonZeros()) && std::equal(P.outer.begin(), P.outer.end(), op) &&
+                      std::equal(P.inner.begin(), P.inner.end(), ip);
+    if (!same) {
+      P.pchol = std::make_unique<Cholmod>();
+      P.pchol->setMode(Eigen::CholmodSupernodalLLt);
+      P.pchol->analyzePattern(m);
+      P.outer.assign(op, op + m.outerSize() + 1);
+      P.inner.assign(ip, ip + m.nonZeros());
+      ++P.analyses;
+    }
+    P.pchol->factorize(m);
+    factored = P.pchol->info() == Eigen::Success;  // else not positive definite in floating point
   }
-  if (!pchol) {
-    pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
-    pic->compute(m);
+  if (!factored) {
+    P.pchol.reset();
+    P.outer.clear();
+    P.inner.clear();
+    P.pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
+    P.pic->compute(m);
   }
-  pic_dt = dt;
+  P.dt = dt;
+  P.nu = nu;
+  P.np = np;
+  P.built_by = id;
 }
 
 /// Diagonal of the displacement stiffness on the reduced dofs for per-element lambda `lam_e` (mu as is).
@@ -559,18 +618,19 @@ Eigen::SparseMatrix<double> PoroelasticStepper::Impl::coupling_matrix() const {
 }
 
 void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
+  const PoroPreconditioner& P = *pc;
   z.assign(nu + np, 0.0);
-  if (mg) {
+  if (P.mg) {
     expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
-    mg->apply_preconditioner(work_u, work_y);
+    P.mg->apply_preconditioner(work_u, work_y);
     restrict_add(work_y, z);
   } else {
 #pragma omp parallel for schedule(static)
-    for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
+    for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = P.inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
   }
   if (np == 0) return;
   Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
-  Eigen::VectorXd zp = pchol ? Eigen::VectorXd(pchol->solve(rp)) : Eigen::VectorXd(pic->solve(rp));
+  Eigen::VectorXd zp = P.pchol ? Eigen::VectorXd(P.pchol->solve(rp)) : Eigen::VectorXd(P.pic->solve(rp));
   for (std::size_t i = 0; i < np; ++i) z[nu + i] = zp[Index(i)];
 }
 
@@ -746,62 +806,168 @@ void PoroelasticStepper::fill_fields(PoroelasticSolution& out) const {
   }
 }
 
-PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
-                                      const PoroelasticSolution* warm_start) {
+void PoroelasticReuse::validate() const {
+  if (!(rebuild_growth >= 0.0 && std::isfinite(rebuild_growth)))
+    throw core::InputError("PoroelasticReuse", "rebuild_growth", std::to_string(rebuild_growth), "must be >= 0");
+}
+
+struct PoroelasticSequence::State {
+  PoroelasticOptions opt;
+  PoroelasticReuse reuse;
+  std::shared_ptr<PoroPreconditioner> pc = std::make_shared<PoroPreconditioner>();
+  core::Grid3 grid{};
+  bool have_grid = false;
+  // States after each step of the last problem and of the one before (displacement, pressure per
+  // element); `last` alone (one entry) after set_warm_start.
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> last, before;
+  int built_iterations = -1;  // MINRES iterations of the solve that built pc's numeric part
+  PoroelasticSequenceStats stats;  // builds and analyses of preconditioners dropped so far
+  void fresh_preconditioner() {
+    stats.preconditioner_builds += pc->builds;
+    stats.symbolic_analyses += pc->analyses;
+    pc = std::make_shared<PoroPreconditioner>();
+    built_iterations = -1;
+  }
+};
+
+PoroelasticSequence::PoroelasticSequence(const PoroelasticOptions& options, const PoroelasticReuse& reuse)
+    : s_(std::make_unique<State>()) {
   options.validate();
+  reuse.validate();
+  s_->opt = options;
+  s_->reuse = reuse;
+}
+
+PoroelasticSequence::~PoroelasticSequence() = default;
+
+PoroelasticSequenceStats PoroelasticSequence::stats() const {
+  PoroelasticSequenceStats st = s_->stats;
+  st.preconditioner_builds += s_->pc->builds;
+  st.symbolic_analyses += s_->pc->analyses;
+  return st;
+}
+
+void PoroelasticSequence::set_warm_start(const PoroelasticSolution& solution) {
+  State& S = *s_;
+  S.last.assign(1, {solution.displacement_mm, solution.pressure_MPa});
+  S.before.clear();
+  S.pc->invalidate();
+  S.built_iterations = -1;
+}
+
+PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem) {
+  State& S = *s_;
   const auto t0 = std::chrono::steady_clock::now();
-  PoroelasticSolution sol;
-  const std::size_t ne = problem.solid.grid.size(), nn = num_nodes(problem.solid.grid);
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  PoroelasticSolution sol;
+  ++S.stats.solves;
   if (!(problem.ramp_time_s > 0.0) || problem.time_steps < 1) {
     sol.status = core::SolveStatus::kInfeasible;
     return sol;
   }
+  const core::Grid3& g = problem.solid.grid;
+  const std::size_t ne = g.size(), nn = num_nodes(g);
+  if (S.have_grid && (g.nx != S.grid.nx || g.ny != S.grid.ny || g.nz != S.grid.nz || g.h != S.grid.h)) {
+    S.last.clear();
+    S.before.clear();
+    S.fresh_preconditioner();
+  }
+  S.grid = g;
+  S.have_grid = true;
   std::unique_ptr<PoroelasticStepper> stepper;
   try {
-    stepper = std::make_unique<PoroelasticStepper>(problem, options);
+    stepper = std::make_unique<PoroelasticStepper>(problem, S.opt);
   } catch (const core::InputError&) {
     sol.status = core::SolveStatus::kInfeasible;
     sol.wall_s = elapsed();
     return sol;
   }
-  const bool warm = warm_start && warm_start->displacement_mm.size() == 3 * nn &&
-                    warm_start->pressure_MPa.size() == ne;
-  const double dt = problem.ramp_time_s / problem.time_steps;
+  if (!S.reuse.symbolic) S.fresh_preconditioner();
+  const bool reuse_numeric = S.reuse.numeric && S.built_iterations >= 0 && S.pc->dt > 0.0;
+  if (!reuse_numeric) S.pc->invalidate();
+  stepper->impl_->pc = S.pc;
+
+  auto sized = [&](const std::pair<std::vector<double>, std::vector<double>>& st) {
+    return st.first.size() == 3 * nn && st.second.size() == ne;
+  };
+  const int steps = problem.time_steps;
+  const bool have_last = !S.last.empty() && sized(S.last.back());
+  const bool same_step = have_last && int(S.last.size()) == steps && sized(S.last.front());
+  const bool two = same_step && int(S.before.size()) == steps && sized(S.before.front()) && sized(S.before.back());
+  const double dt = problem.ramp_time_s / steps;
   sol.status = core::SolveStatus::kConverged;
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> states;
   std::vector<double> gu, gp;
-  for (int s = 1; s <= problem.time_steps; ++s) {
-    const double frac = double(s) / problem.time_steps;
+  for (int s = 1; s <= steps; ++s) {
+    const double frac = double(s) / steps;
     const std::vector<double>* pu = nullptr;
     const std::vector<double>* pp = nullptr;
-    if (warm) {
-      gu = warm_start->displacement_mm;
-      gp = warm_start->pressure_MPa;
-      for (auto& v : gu) v *= frac;
-      for (auto& v : gp) v *= frac;
+    auto scaled = [&](const std::vector<double>& u, const std::vector<double>& p, double c) {
+      gu = u;
+      gp = p;
+      for (auto& v : gu) v *= c;
+      for (auto& v : gp) v *= c;
       pu = &gu;
       pp = &gp;
+    };
+    const auto& step_last = same_step ? S.last[std::size_t(s - 1)] : S.last.back();
+    if (S.reuse.guess == PoroGuess::kExtrapolated && two) {
+      const auto& a = S.last[std::size_t(s - 1)];
+      const auto& b = S.before[std::size_t(s - 1)];
+      gu.resize(a.first.size());
+      gp.resize(a.second.size());
+      for (std::size_t i = 0; i < gu.size(); ++i) gu[i] = 2.0 * a.first[i] - b.first[i];
+      for (std::size_t i = 0; i < gp.size(); ++i) gp[i] = 2.0 * a.second[i] - b.second[i];
+      pu = &gu;
+      pp = &gp;
+    } else if (S.reuse.guess != PoroGuess::kScaledLast && same_step) {
+      pu = &step_last.first;
+      pp = &step_last.second;
+    } else if (have_last) {
+      scaled(S.last.back().first, S.last.back().second, frac);
     } else if (s > 1) {
       // Linear extrapolation in the load: the state at step s-1 scaled by s / (s-1).
-      gu = stepper->displacement();
-      gp = stepper->pressure();
-      const double sc = double(s) / double(s - 1);
-      for (auto& v : gu) v *= sc;
-      for (auto& v : gp) v *= sc;
-      pu = &gu;
-      pp = &gp;
+      scaled(stepper->displacement(), stepper->pressure(), double(s) / double(s - 1));
     }
     const auto st = stepper->step(frac, dt, pu, pp);
     sol.iterations += stepper->last_iterations();
     sol.relative_residual = std::max(sol.relative_residual, stepper->last_relative_residual());
     if (st != core::SolveStatus::kConverged) sol.status = st;
     if (st == core::SolveStatus::kInfeasible) break;
+    states.emplace_back(stepper->displacement(), stepper->pressure());
   }
   sol.displacement_mm = stepper->displacement();
   sol.pressure_MPa = stepper->pressure();
   stepper->fill_fields(sol);
+  if (sol.status == core::SolveStatus::kConverged && int(states.size()) == steps) {
+    S.before = std::move(S.last);
+    S.last = std::move(states);
+  } else {
+    S.last.clear();
+    S.before.clear();
+  }
+  // Numeric reuse: a preconditioner built in this solve is judged against this solve's iterations;
+  // a reused one that needed clearly more is rebuilt for the next problem.
+  if (!reuse_numeric) {
+    S.built_iterations = sol.iterations;
+  } else if (double(sol.iterations) > (1.0 + S.reuse.rebuild_growth) * double(S.built_iterations)) {
+    S.pc->invalidate();
+    S.built_iterations = -1;
+  }
+  if (sol.status != core::SolveStatus::kConverged) {
+    S.pc->invalidate();
+    S.built_iterations = -1;
+  }
   sol.wall_s = elapsed();
   return sol;
+}
+
+PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
+                                      const PoroelasticSolution* warm_start) {
+  options.validate();
+  PoroelasticSequence seq(options);
+  if (warm_start) seq.set_warm_start(*warm_start);
+  return seq.solve(problem);
 }
 
 }  // namespace fgs::fem

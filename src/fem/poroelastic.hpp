@@ -143,6 +143,61 @@ struct PoroelasticSolution {
 PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
                                       const PoroelasticSolution* warm_start = nullptr);
 
+/// Initial guess of each backward-Euler step in PoroelasticSequence::solve.
+enum class PoroGuess {
+  kScaledLast,    ///< the previous problem's end state scaled by t / ramp_time_s (solve_poroelastic's warm start)
+  kSameStep,      ///< the previous problem's state after the same step
+  kExtrapolated,  ///< 2 x (previous problem's state after the step) - (the one before's), linear over problems
+};
+
+/// What a PoroelasticSequence carries from one problem to the next.
+struct PoroelasticReuse {
+  /// Keep the pressure factor's symbolic analysis (CHOLMOD ordering and supernodes) while the pressure
+  /// matrix's pattern is unchanged. The numbers are the same as with a fresh analysis.
+  bool symbolic = true;
+  /// Keep the whole MINRES preconditioner (stiffened multigrid hierarchy and pressure factor) of an
+  /// earlier problem, rebuilding it for the problem after one whose MINRES iterations exceed
+  /// (1 + rebuild_growth) times those of the problem it was built for. The preconditioner only steers
+  /// MINRES, which still meets the tolerance, but the iterates and so the last digits change.
+  bool numeric = false;
+  double rebuild_growth = 0.25;  ///< >= 0
+  PoroGuess guess = PoroGuess::kScaledLast;
+  /// Throws core::InputError("PoroelasticReuse", field, value, rule) on a bad value.
+  void validate() const;
+};
+
+/// Counters of a PoroelasticSequence (tests, benchmarks).
+struct PoroelasticSequenceStats {
+  int solves = 0;
+  int preconditioner_builds = 0;  ///< numeric builds of the MINRES preconditioner (one per step length per problem without reuse)
+  int symbolic_analyses = 0;      ///< CHOLMOD analyses of the pressure block
+};
+
+/// Solves a sequence of problems on one grid whose properties change slowly (the regeneration loop's FE
+/// updates), each like solve_poroelastic, warm-started from the previous solution and reusing what
+/// PoroelasticReuse allows. Not for concurrent use.
+class PoroelasticSequence {
+ public:
+  /// Throws core::InputError on bad options.
+  explicit PoroelasticSequence(const PoroelasticOptions& options, const PoroelasticReuse& reuse = {});
+  ~PoroelasticSequence();
+  PoroelasticSequence(const PoroelasticSequence&) = delete;
+  PoroelasticSequence& operator=(const PoroelasticSequence&) = delete;
+
+  /// Solves `problem`; a problem on another grid than the previous one starts afresh (no warm start,
+  /// no reuse). Results as solve_poroelastic(problem, options, previous solution) when `reuse` is the
+  /// default.
+  PoroelasticSolution solve(const PoroelasticProblem& problem);
+  /// Replaces what the next solve starts from by `solution` (a previous solution on the same grid,
+  /// e.g. restored from a checkpoint), as solve_poroelastic's warm_start; drops the reused preconditioner.
+  void set_warm_start(const PoroelasticSolution& solution);
+  PoroelasticSequenceStats stats() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
 /// Lower-level time stepper for arbitrary load histories (consolidation benchmarks, holds after a ramp).
 /// State starts at rest. Each step solves for time t + dt under load_factor * problem.solid.force_N.
 class PoroelasticStepper {
@@ -174,6 +229,7 @@ class PoroelasticStepper {
   std::size_t num_unknowns() const;
 
  private:
+  friend class PoroelasticSequence;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
