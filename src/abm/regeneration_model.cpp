@@ -576,20 +576,23 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
 void RegenerationModel::end_of_day() {
   // Material update (matrix follows the cell) and ageing; marks cleared for the next day.
   const std::int64_t ne = std::int64_t(element_sites_.size());
+  tissue_changed_.assign(std::size_t(ne), 0);
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::int64_t e = 0; e < ne; ++e) {
     // An element empty at the start and at the end of the day had no cell change its tissue.
     if (elem_cells_[std::size_t(e)] == 0 && elem_cells_start_[std::size_t(e)] == 0) continue;
+    bool changed = false;
     for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
          ++i) {
       const std::uint32_t s = sites_[i];
       const std::uint8_t c = cell_[s];
       const auto t = std::uint8_t(matrix_of(Cell(c)));
-      if (tissue_[s] != t) tissue_[s] = t;
+      if (tissue_[s] != t) tissue_[s] = t, changed = true;
       if (c == 0) continue;  // empty sites have age 0 and mark 0
       if (age_[s] < 255) ++age_[s];
       mark_[s] = 0;
     }
+    tissue_changed_[std::size_t(e)] = changed;
   }
 }
 

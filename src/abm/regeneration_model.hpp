@@ -117,6 +117,9 @@ class RegenerationModel {
   /// Per site: the Tissue values as of the last material update (granulation on sites that are not
   /// cell space; only cell-space sites are meaningful). For the evaluator's rule of mixtures.
   const std::vector<std::uint8_t>& tissue() const { return tissue_; }
+  /// Per element (element_grid().size()): 1 where the last step() changed the tissue of a site (the
+  /// elements whose rule-of-mixtures properties can have changed), else 0. Empty before the first step.
+  const std::vector<std::uint8_t>& tissue_changed() const { return tissue_changed_; }
   /// Per site: the labels given at construction.
   const std::vector<std::uint8_t>& labels() const { return labels_; }
 
@@ -169,6 +172,7 @@ class RegenerationModel {
   std::vector<std::uint8_t> age_;
   std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1 migrated, 255 acted otherwise
   std::vector<std::uint8_t> tissue_;
+  std::vector<std::uint8_t> tissue_changed_;  ///< per element: a tissue changed in the last step
   std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 touches a solid, 13 touches a solid or a differentiated cell (kept current)
 
   std::vector<Span> element_sites_;       ///< per element: range in sites_

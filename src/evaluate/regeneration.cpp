@@ -35,23 +35,22 @@ std::vector<defect::SiteMaterial> material_table(const defect::Materials& m) {
   return table;
 }
 
-/// Per-site material ids: the label's material, or the tissue the cells laid down in cell space.
+/// Material id of a site: the label's material, or the tissue the cells laid down in cell space.
+inline std::uint8_t site_material(std::uint8_t label, std::uint8_t tissue) {
+  constexpr auto pore = std::uint8_t(core::Label::kPore), callus = std::uint8_t(core::Label::kCallus),
+                 marrow = std::uint8_t(core::Label::kMarrow);
+  constexpr auto granulation = std::uint8_t(abm::Tissue::kGranulation);
+  if (label == pore || label == callus) return std::uint8_t(kTissueIdBase + tissue);
+  if (label == marrow) return tissue == granulation ? marrow : std::uint8_t(kTissueIdBase + tissue);
+  return label;
+}
+
+/// Per-site material ids of the whole lattice.
 void site_materials(const std::vector<std::uint8_t>& labels, const std::vector<std::uint8_t>& tissue,
                     std::vector<std::uint8_t>& ids) {
   ids.resize(labels.size());
-  const auto pore = std::uint8_t(core::Label::kPore), callus = std::uint8_t(core::Label::kCallus),
-             marrow = std::uint8_t(core::Label::kMarrow);
-  const auto granulation = std::uint8_t(abm::Tissue::kGranulation);
 #pragma omp parallel for schedule(static)
-  for (std::size_t s = 0; s < labels.size(); ++s) {
-    const std::uint8_t l = labels[s];
-    if (l == pore || l == callus)
-      ids[s] = std::uint8_t(kTissueIdBase + tissue[s]);
-    else if (l == marrow)
-      ids[s] = tissue[s] == granulation ? marrow : std::uint8_t(kTissueIdBase + tissue[s]);
-    else
-      ids[s] = l;
-  }
+  for (std::size_t s = 0; s < labels.size(); ++s) ids[s] = site_material(labels[s], tissue[s]);
 }
 
 /// Element-wise mean of the properties in `history` (matrix maturation).
@@ -112,6 +111,55 @@ TissueSnapshot snapshot(const defect::DefectModel& model, const abm::Regeneratio
 
 }  // namespace
 
+TissueProperties::TissueProperties(const defect::DefectModel& model, int fe_factor)
+    : model_(&model), k_(fe_factor), table_(material_table(model.spec.materials)) {}
+
+const defect::ElementProperties& TissueProperties::reset(const abm::RegenerationModel& cells) {
+  std::vector<std::uint8_t> ids;
+  site_materials(model_->labels, cells.tissue(), ids);
+  current_ = defect::block_average(model_->lattice, ids, table_, k_);
+  return current_;
+}
+
+// The changed elements' sites are gathered element by element into a 1 x 1 x n element column, in the
+// lattice's site order, and averaged by defect::block_average itself: every element gets the same sums
+// in the same order as from a full average, so the same numbers.
+const defect::ElementProperties& TissueProperties::update(const abm::RegenerationModel& cells) {
+  if (current_.youngs_MPa.empty()) return reset(cells);
+  const std::vector<std::uint8_t>& changed = cells.tissue_changed();
+  std::vector<std::uint32_t> list;
+  for (std::size_t e = 0; e < changed.size(); ++e)
+    if (changed[e]) list.push_back(std::uint32_t(e));
+  if (list.empty()) return current_;
+  const core::Grid3& lat = model_->lattice;
+  const core::Grid3& eg = current_.grid;
+  const int k = k_;
+  const std::size_t per = std::size_t(k) * k * k;
+  std::vector<std::uint8_t> ids(list.size() * per);
+  const auto& labels = model_->labels;
+  const auto& tissue = cells.tissue();
+#pragma omp parallel for schedule(static)
+  for (std::size_t q = 0; q < list.size(); ++q) {
+    const std::size_t e = list[q];
+    const int ei = int(e % std::size_t(eg.nx)), ej = int((e / std::size_t(eg.nx)) % std::size_t(eg.ny)),
+              ek = int(e / (std::size_t(eg.nx) * std::size_t(eg.ny)));
+    std::uint8_t* out = ids.data() + q * per;
+    for (int kk = 0; kk < k; ++kk)
+      for (int jj = 0; jj < k; ++jj) {
+        const std::size_t s0 = lat.index(ei * k, ej * k + jj, ek * k + kk);
+        for (int ii = 0; ii < k; ++ii)
+          *out++ = site_material(labels[s0 + std::size_t(ii)], tissue[s0 + std::size_t(ii)]);
+      }
+  }
+  const core::Grid3 column{k, k, int(std::size_t(k) * list.size()), lat.h, lat.origin};
+  const defect::ElementProperties part = defect::block_average(column, ids, table_, k);
+  auto dst = defect::property_arrays(current_);
+  const auto src = defect::property_arrays(part);
+  for (std::size_t a = 0; a < dst.size(); ++a)
+    for (std::size_t q = 0; q < list.size(); ++q) (*dst[a])[list[q]] = (*src[a])[q];
+  return current_;
+}
+
 void RegenerationOptions::validate() const {
   auto bad = [](const std::string& key, double v, const std::string& rule) {
     throw core::InputError("evaluation options", key, core::format_number(v), rule);
@@ -167,9 +215,10 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   ao.seed = fid.seed;
   abm::RegenerationModel cells(model.lattice, model.labels, k, ao);
   cells.seed_initial_cells();
-  const auto table = material_table(model.spec.materials);
-  std::vector<std::uint8_t> ids;
   std::deque<defect::ElementProperties> history{props0};
+  // Properties of the lattice's tissue after each day: averaged in full on the loop's first day, then
+  // updated on the elements the cells changed.
+  TissueProperties tissue_props(model, k);
   run.setup_s = since(t0);
 
   auto record = [&](int day) {
@@ -292,8 +341,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     // 2. The cells' day, then the new matrix into the property history.
     t0 = Clock::now();
     cells.step(day, stimulus);
-    site_materials(model.labels, cells.tissue(), ids);
-    history.push_back(defect::block_average(model.lattice, ids, table, k));
+    history.push_back(day == first_day ? tissue_props.reset(cells) : tissue_props.update(cells));
     while (int(history.size()) > opt.moving_average_days) history.pop_front();
     record(day);
     keep_snapshot(day);

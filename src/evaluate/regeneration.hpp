@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "abm/options.hpp"
+#include "abm/regeneration_model.hpp"
 #include "evaluate/evaluation.hpp"
 #include "evaluate/evaluator.hpp"
 #include "defect/materials.hpp"
@@ -94,6 +95,28 @@ struct CheckpointHooks {
   /// Days whose whole lattice is handed to `lattice` (cells per site, abm::Cell values) after the day.
   std::vector<int> lattice_days;
   std::function<void(int day, const std::vector<std::uint8_t>& cells)> lattice;
+};
+
+/// The rule-of-mixtures element properties (defect::block_average) of the lattice with the cells'
+/// tissue in cell space and the labels' materials elsewhere, kept up to date day by day: update()
+/// re-averages only the elements whose tissue the last step changed, with the same numbers as a full
+/// average. Keeps a reference to `model`.
+class TissueProperties {
+ public:
+  /// model: the defect model the cells live in; fe_factor: lattice sites per element edge.
+  TissueProperties(const defect::DefectModel& model, int fe_factor);
+  /// Full average of the cells' current tissue.
+  const defect::ElementProperties& reset(const abm::RegenerationModel& cells);
+  /// After one cells.step() since the last reset() or update(): the changed elements re-averaged
+  /// (a full average if there was no reset()).
+  const defect::ElementProperties& update(const abm::RegenerationModel& cells);
+  const defect::ElementProperties& current() const { return current_; }
+
+ private:
+  const defect::DefectModel* model_;
+  int k_;
+  std::vector<defect::SiteMaterial> table_;
+  defect::ElementProperties current_;
 };
 
 /// Run the coupled model on a built case. The case must be feasible.

@@ -2,7 +2,11 @@
 // elements, a few days. Checks the day loop's bookkeeping, determinism and the stimulus path.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include "abm/regeneration_model.hpp"
 #include "defect/defect_spec.hpp"
+#include "defect/materials.hpp"
 #include "evaluate/regeneration.hpp"
 #include "geometry/design.hpp"
 #include "io/defect_io.hpp"
@@ -154,4 +158,29 @@ TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
   ASSERT_EQ(resumed.snapshots.size(), 2u);
   EXPECT_EQ(resumed.snapshots[1].codes, whole.snapshots[1].codes);
   EXPECT_EQ(resumed.fe_solves, whole.fe_solves);
+}
+
+TEST(Regeneration, TissuePropertiesUpdatedByElementEqualAFullAverage) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  abm::AbmOptions ao;
+  ao.seed = 3;
+  abm::RegenerationModel cells(c.model.lattice, c.model.labels, 10, ao);
+  cells.seed_initial_cells();
+  // A stimulus in the mature-bone band everywhere: MSCs differentiate, so tissue changes daily.
+  const std::vector<float> s(cells.element_grid().size(), 0.6f);
+  evaluate::TissueProperties incremental(c.model, 10);
+  incremental.reset(cells);
+  int changed_days = 0;
+  for (int day = 1; day <= 12; ++day) {
+    cells.step(day, day >= 3 ? std::span<const float>(s) : std::span<const float>());
+    const auto& a = incremental.update(cells);
+    evaluate::TissueProperties full(c.model, 10);
+    const auto& b = full.reset(cells);
+    const auto pa = defect::property_arrays(a);
+    const auto pb = defect::property_arrays(b);
+    for (std::size_t f = 0; f < pa.size(); ++f) ASSERT_EQ(*pa[f], *pb[f]) << "day " << day << " array " << f;
+    changed_days += std::count(cells.tissue_changed().begin(), cells.tissue_changed().end(), 1) > 0;
+  }
+  EXPECT_GT(changed_days, 5);
 }
