@@ -265,28 +265,61 @@ void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   update_surface_around(site);
 }
 
+// Compact state: a tag, the number of cell-space sites (u64, little end first), one occupancy bit per
+// cell-space site in sites_ order (the element grouping fixed by the labels), then the cell types and
+// the ages of the occupied sites in that order. Other sites never hold a cell.
+constexpr std::uint8_t kStateTag[4] = {'C', 'S', 'T', '1'};
+
 std::vector<std::uint8_t> RegenerationModel::save_state() const {
-  std::vector<std::uint8_t> state(2 * cell_.size());
-  std::copy(cell_.begin(), cell_.end(), state.begin());
-  std::copy(age_.begin(), age_.end(), state.begin() + std::ptrdiff_t(cell_.size()));
+  const std::size_t n = sites_.size(), nbits = (n + 7) / 8;
+  std::size_t occupied = 0;
+  for (std::uint32_t s : sites_) occupied += cell_[s] != 0;
+  std::vector<std::uint8_t> state(sizeof kStateTag + 8 + nbits + 2 * occupied, 0);
+  std::copy(std::begin(kStateTag), std::end(kStateTag), state.begin());
+  for (int b = 0; b < 8; ++b) state[sizeof kStateTag + std::size_t(b)] = std::uint8_t(std::uint64_t(n) >> (8 * b));
+  std::uint8_t* bits = state.data() + sizeof kStateTag + 8;
+  std::uint8_t* cells = bits + nbits;
+  std::uint8_t* ages = cells + occupied;
+  std::size_t q = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t s = sites_[i];
+    if (cell_[s] == 0) continue;
+    bits[i / 8] |= std::uint8_t(1u << (i % 8));
+    cells[q] = cell_[s];
+    ages[q] = age_[s];
+    ++q;
+  }
   return state;
 }
 
 void RegenerationModel::restore_state(std::span<const std::uint8_t> state) {
-  const std::size_t n = cell_.size();
-  if (state.size() != 2 * n)
-    throw std::invalid_argument("restore_state: " + std::to_string(state.size()) + " bytes, expected " +
-                                std::to_string(2 * n));
-  for (std::size_t s = 0; s < n; ++s) {
-    const std::uint8_t c = state[s];
-    if (c >= kNumCellTypes || (c != 0 && !is_cell_space(s)))
-      throw std::invalid_argument("restore_state: invalid cell at site " + std::to_string(s));
-  }
-  std::copy(state.begin(), state.begin() + std::ptrdiff_t(n), cell_.begin());
-  std::copy(state.begin() + std::ptrdiff_t(n), state.end(), age_.begin());
+  const std::size_t n = sites_.size(), nbits = (n + 7) / 8, head = sizeof kStateTag + 8;
+  auto bad = [](const std::string& why) { throw std::invalid_argument("restore_state: " + why); };
+  if (state.size() < head + nbits || !std::equal(std::begin(kStateTag), std::end(kStateTag), state.begin()))
+    bad("not a state of this model (" + std::to_string(state.size()) + " bytes)");
+  std::uint64_t count = 0;
+  for (int b = 0; b < 8; ++b) count |= std::uint64_t(state[sizeof kStateTag + std::size_t(b)]) << (8 * b);
+  if (count != n) bad(std::to_string(count) + " cell-space sites, expected " + std::to_string(n));
+  const std::uint8_t* bits = state.data() + head;
+  std::size_t occupied = 0;
+  for (std::size_t i = 0; i < n; ++i) occupied += (bits[i / 8] >> (i % 8)) & 1u;
+  if (state.size() != head + nbits + 2 * occupied)
+    bad(std::to_string(state.size()) + " bytes, expected " + std::to_string(head + nbits + 2 * occupied));
+  const std::uint8_t* cells = bits + nbits;
+  const std::uint8_t* ages = cells + occupied;
+  for (std::size_t q = 0; q < occupied; ++q)
+    if (cells[q] == 0 || cells[q] >= kNumCellTypes) bad("invalid cell type " + std::to_string(cells[q]));
+  std::fill(cell_.begin(), cell_.end(), 0);
+  std::fill(age_.begin(), age_.end(), 0);
   std::fill(mark_.begin(), mark_.end(), 0);
-  for (std::size_t s = 0; s < n; ++s) {
-    if (cell_[s] == 0) age_[s] = 0;
+  std::size_t q = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t s = sites_[i];
+    if ((bits[i / 8] >> (i % 8)) & 1u) {
+      cell_[s] = cells[q];
+      age_[s] = ages[q];
+      ++q;
+    }
     tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
   }
   rebuild_surface_bits();

@@ -97,10 +97,13 @@ class RegenerationModel {
   /// Places one cell (tests and restarts); the site must be cell space. Age in days.
   void place_cell(std::size_t site, Cell cell, int age_days = 0);
 
-  /// The state between two days, for checkpoints: 2 x lattice.size() bytes (cells, then ages).
+  /// The state between two days, for checkpoints: one occupancy bit per cell-space site and the type
+  /// and age of each cell (about 1/8 + 2 x occupied fraction bytes per cell-space site; cells never
+  /// sit elsewhere). Only meaningful to a model with the same lattice and labels.
   std::vector<std::uint8_t> save_state() const;
   /// Restores a save_state() of a model with the same lattice and labels; the tissue is rederived
-  /// from the cells. Throws std::invalid_argument for a wrong size or a cell on a non-cell-space site.
+  /// from the cells. Throws std::invalid_argument for a state of another size, format or model, or an
+  /// invalid cell type.
   void restore_state(std::span<const std::uint8_t> state);
 
   const core::Grid3& lattice() const { return lattice_; }

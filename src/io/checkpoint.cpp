@@ -9,7 +9,8 @@ namespace fgs::io {
 
 namespace {
 
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '2'};
+// Version 3: the cells in abm::RegenerationModel's compact state; older files are ignored (a fresh start).
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '3'};
 
 class Writer {
  public:
