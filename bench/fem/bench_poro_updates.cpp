@@ -3,6 +3,7 @@
 // the same problems and their stimuli can be compared element by element.
 //
 //   bench_poro_updates --record DIR [--design designs/axial_type2.toml] [--defect FILE] [--days 60]
+//       [--element-mm 1.0]
 //       runs the coupled loop (evaluate::run_regeneration, defaults of `fgscaffold evaluate`) and writes
 //       each update's problem to DIR/day_NNN.bin (bench/fem/poro_model_file.hpp).
 //   bench_poro_updates --replay DIR [--variants fresh,symbolic,numeric,...] [--threads 2]
@@ -14,6 +15,9 @@
 //   numeric    the whole preconditioner kept until the iterations grow by 25 % (numeric:G for growth G)
 //   same       initial guesses: the previous update's state after the same ramp step
 //   extrap     initial guesses: linear extrapolation over the last two updates
+//   vcycle     V-cycle in the displacement block (default W)
+//   serial     the pressure block's solve after the multigrid cycle, not beside it
+//   tol:T      MINRES tolerance T (default 1e-4)
 // One JSON object per update and variant, then one per variant with the totals:
 //   {"variant":..,"day":..,"iterations":..,"wall_s":..,"builds":..,"analyses":..,
 //    "max_abs_dS":..,"band_change_points":..}
@@ -52,6 +56,7 @@ struct Variant {
   std::string name;
   bool fresh = false;
   fem::PoroelasticReuse reuse;
+  fem::PoroelasticOptions opt;
 };
 
 Variant parse_variant(const std::string& name) {
@@ -67,6 +72,9 @@ Variant parse_variant(const std::string& name) {
       if (part.size() > 8 && part[7] == ':') v.reuse.rebuild_growth = std::atof(part.c_str() + 8);
     } else if (part == "same") v.reuse.guess = fem::PoroGuess::kSameStep;
     else if (part == "extrap") v.reuse.guess = fem::PoroGuess::kExtrapolated;
+    else if (part == "vcycle") v.opt.multigrid.cycle = fem::Cycle::kV;
+    else if (part == "serial") v.opt.overlap_pressure_solve = false;
+    else if (part.rfind("tol:", 0) == 0) v.opt.relative_tolerance = std::atof(part.c_str() + 4);
     else {
       std::fprintf(stderr, "unknown variant part %s\n", part.c_str());
       std::exit(2);
@@ -82,7 +90,8 @@ std::vector<float> stimulus_of(const fem::PoroelasticSolution& s) {
   return out;
 }
 
-int record(const std::string& dir, const std::string& design_path, const std::string& defect_path, int days) {
+int record(const std::string& dir, const std::string& design_path, const std::string& defect_path, int days,
+           double element_mm) {
   std::filesystem::create_directories(dir);
   const auto design = io::load_design(design_path);
   const auto spec = io::load_defect(defect_path);
@@ -93,6 +102,7 @@ int record(const std::string& dir, const std::string& design_path, const std::st
   }
   evaluate::RegenerationOptions ro;
   ro.fidelity.horizon_days = days;
+  ro.fidelity.fe_element_mm = element_mm;
   ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
   const int k = int(std::lround(ro.fidelity.fe_element_mm / spec.mesh.lattice_mm));
   const auto pore = defect::label_fraction(c.model.lattice, c.model.labels, k, std::uint8_t(core::Label::kPore));
@@ -123,9 +133,9 @@ int replay(const std::string& dir, const std::vector<Variant>& variants) {
     days.push_back(std::atoi(files[i].stem().string().c_str() + 4));
   }
   std::vector<std::vector<float>> reference;
-  const fem::PoroelasticOptions opt;
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const Variant& v = variants[vi];
+    const fem::PoroelasticOptions& opt = v.opt;
     fem::PoroelasticSequence seq(opt, v.reuse);
     fem::PoroelasticSolution last;
     int total_it = 0, builds = 0, analyses = 0;
@@ -176,6 +186,7 @@ int main(int argc, char** argv) {
                                       defect = "designs/defects/ovine_femur_30mm.toml";
   std::string variant_list = "fresh,symbolic";
   int days = 60, threads = 2;
+  double element_mm = 1.0;  // as `fgscaffold evaluate`
   for (int i = 1; i < argc; ++i) {
     const bool has = i + 1 < argc;
     if (!std::strcmp(argv[i], "--record") && has) record_dir = argv[++i];
@@ -183,6 +194,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--design") && has) design = argv[++i];
     else if (!std::strcmp(argv[i], "--defect") && has) defect = argv[++i];
     else if (!std::strcmp(argv[i], "--days") && has) days = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--element-mm") && has) element_mm = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--threads") && has) threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--variants") && has) variant_list = argv[++i];
     else {
@@ -191,7 +203,7 @@ int main(int argc, char** argv) {
     }
   }
   omp_set_num_threads(threads);
-  if (!record_dir.empty()) return record(record_dir, design, defect, days);
+  if (!record_dir.empty()) return record(record_dir, design, defect, days, element_mm);
   if (replay_dir.empty()) {
     std::fprintf(stderr, "need --record DIR or --replay DIR\n");
     return 2;

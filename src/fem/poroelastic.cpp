@@ -15,6 +15,9 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <thread>
+
+#include <omp.h>
 
 namespace fgs::fem {
 namespace {
@@ -620,6 +623,19 @@ Eigen::SparseMatrix<double> PoroelasticStepper::Impl::coupling_matrix() const {
 void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
   const PoroPreconditioner& P = *pc;
   z.assign(nu + np, 0.0);
+  auto pressure = [&] {
+    Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
+    Eigen::Map<Eigen::VectorXd> zp(z.data() + nu, Index(np));
+    if (P.pchol)
+      zp = P.pchol->solve(rp);
+    else
+      zp = P.pic->solve(rp);
+  };
+  // The two blocks are independent. The pressure factor's triangular solves are sequential and the
+  // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block
+  // goes on its own thread beside the cycle (same numbers either way).
+  std::thread side;
+  if (np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1) side = std::thread(pressure);
   if (P.mg) {
     expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
     P.mg->apply_preconditioner(work_u, work_y);
@@ -628,10 +644,10 @@ void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::v
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = P.inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
   }
-  if (np == 0) return;
-  Eigen::Map<const Eigen::VectorXd> rp(r.data() + nu, Index(np));
-  Eigen::VectorXd zp = P.pchol ? Eigen::VectorXd(P.pchol->solve(rp)) : Eigen::VectorXd(P.pic->solve(rp));
-  for (std::size_t i = 0; i < np; ++i) z[nu + i] = zp[Index(i)];
+  if (side.joinable())
+    side.join();
+  else if (np > 0)
+    pressure();
 }
 
 /// Preconditioned MINRES (Paige–Saunders recurrences in the preconditioned inner product).

@@ -117,6 +117,10 @@ struct PoroelasticOptions {
   /// kSparse / kSparseIncomplete: c in A + c G^T diag(K')^-1 G, > 0. diag(K')^-1 underestimates K'^-1
   /// for smooth modes; on the day-6 defect model c = 4 cut iterations by 1.2x against c = 1 (2 and 8 less).
   double schur_scale = 4.0;
+  /// MINRES with the multigrid block on more than one OpenMP thread: the pressure block's solve runs on
+  /// a thread of its own beside the multigrid cycle (whose coarse levels use one thread). The numbers
+  /// are the same either way.
+  bool overlap_pressure_solve = true;
   /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
   void validate() const;
 };
