@@ -97,10 +97,13 @@ class RegenerationModel {
   /// Places one cell (tests and restarts); the site must be cell space. Age in days.
   void place_cell(std::size_t site, Cell cell, int age_days = 0);
 
-  /// The state between two days, for checkpoints: 2 x lattice.size() bytes (cells, then ages).
+  /// The state between two days, for checkpoints: one occupancy bit per cell-space site and the type
+  /// and age of each cell (about 1/8 + 2 x occupied fraction bytes per cell-space site; cells never
+  /// sit elsewhere). Only meaningful to a model with the same lattice and labels.
   std::vector<std::uint8_t> save_state() const;
   /// Restores a save_state() of a model with the same lattice and labels; the tissue is rederived
-  /// from the cells. Throws std::invalid_argument for a wrong size or a cell on a non-cell-space site.
+  /// from the cells. Throws std::invalid_argument for a state of another size, format or model, or an
+  /// invalid cell type.
   void restore_state(std::span<const std::uint8_t> state);
 
   const core::Grid3& lattice() const { return lattice_; }
@@ -117,6 +120,9 @@ class RegenerationModel {
   /// Per site: the Tissue values as of the last material update (granulation on sites that are not
   /// cell space; only cell-space sites are meaningful). For the evaluator's rule of mixtures.
   const std::vector<std::uint8_t>& tissue() const { return tissue_; }
+  /// Per element (element_grid().size()): 1 where the last step() changed the tissue of a site (the
+  /// elements whose rule-of-mixtures properties can have changed), else 0. Empty before the first step.
+  const std::vector<std::uint8_t>& tissue_changed() const { return tissue_changed_; }
   /// Per site: the labels given at construction.
   const std::vector<std::uint8_t>& labels() const { return labels_; }
 
@@ -169,6 +175,7 @@ class RegenerationModel {
   std::vector<std::uint8_t> age_;
   std::vector<std::uint8_t> mark_;    ///< per site: 0 free to act, 1 migrated, 255 acted otherwise
   std::vector<std::uint8_t> tissue_;
+  std::vector<std::uint8_t> tissue_changed_;  ///< per element: a tissue changed in the last step
   std::vector<std::uint16_t> nbr_;    ///< per site: bits 0-5 cell-space neighbour, 6-11 exit, 12 touches a solid, 13 touches a solid or a differentiated cell (kept current)
 
   std::vector<Span> element_sites_;       ///< per element: range in sites_

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "abm/options.hpp"
+#include "abm/regeneration_model.hpp"
 #include "evaluate/evaluation.hpp"
 #include "evaluate/evaluator.hpp"
 #include "defect/materials.hpp"
@@ -24,11 +25,15 @@ struct RegenerationOptions {
   Fidelity fidelity;
   abm::AbmOptions abm;                ///< rates and rule options (abm.seed is set from fidelity.seed)
   fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
+  fem::PoroelasticReuse poro_reuse;   ///< what one FE update's solve carries to the next
   fem::SolverOptions elastic;         ///< day-0 stress solve and the elastic stimulus solves
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
   int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
   std::vector<int> snapshot_days;     ///< days whose x–z mid-plane tissue map is kept
+  /// Called with each poroelastic FE update's problem (day, problem) before it is solved, for solver
+  /// studies on the loop's real sequence of problems (bench/fem/bench_poro_updates); empty: not called.
+  std::function<void(int, const fem::PoroelasticProblem&)> on_poroelastic_problem;
   /// Throws core::InputError naming the field.
   void validate() const;
 };
@@ -93,6 +98,28 @@ struct CheckpointHooks {
   /// Polled after each completed day before the horizon: true stops the run there, the state saved
   /// through `save` (when given), by throwing core::Interrupted.
   std::function<bool()> should_stop;
+};
+
+/// The rule-of-mixtures element properties (defect::block_average) of the lattice with the cells'
+/// tissue in cell space and the labels' materials elsewhere, kept up to date day by day: update()
+/// re-averages only the elements whose tissue the last step changed, with the same numbers as a full
+/// average. Keeps a reference to `model`.
+class TissueProperties {
+ public:
+  /// model: the defect model the cells live in; fe_factor: lattice sites per element edge.
+  TissueProperties(const defect::DefectModel& model, int fe_factor);
+  /// Full average of the cells' current tissue.
+  const defect::ElementProperties& reset(const abm::RegenerationModel& cells);
+  /// After one cells.step() since the last reset() or update(): the changed elements re-averaged
+  /// (a full average if there was no reset()).
+  const defect::ElementProperties& update(const abm::RegenerationModel& cells);
+  const defect::ElementProperties& current() const { return current_; }
+
+ private:
+  const defect::DefectModel* model_;
+  int k_;
+  std::vector<defect::SiteMaterial> table_;
+  defect::ElementProperties current_;
 };
 
 /// Run the coupled model on a built case. The case must be feasible.
