@@ -1,7 +1,10 @@
-// bench_search_real: hypervolume of the epsilon-constraint search against random and Latin-hypercube
-// sampling at an equal number of evaluations, on the real coupled evaluator (FE + regeneration) at a
-// study's search fidelity (the reduced horizon), and evaluations per hour.
+// bench_search_real: hypervolume of the epsilon-constraint search (or, with --bayes-evals N, the
+// Gaussian-process search with a budget of N) against random and Latin-hypercube sampling at an equal
+// number of evaluations, on the real coupled evaluator (FE + regeneration) at a study's search
+// fidelity (the reduced horizon), and evaluations per hour.
 //
+//   build/bench/search/bench_search_real designs/studies/femur_axial_radial.toml --bayes-evals 24
+//       --batch-size 2 --threads 2 --cache results/bench-search-bayes.cache   (the study's [bayes] table, budget 24)
 //   build/bench/search/bench_search_real designs/studies/femur_axial_radial.toml
 //       --anchor-evals 3 --subproblems 4 --sweep-evals 3 --threads 2 --cache results/bench-search.cache
 //   (one command line; --stop-file F: when F exists, sampling stops and both samples are cut to the
@@ -43,6 +46,7 @@
 #include "io/study_io.hpp"
 #include "study/candidates.hpp"
 #include "objectives/objective.hpp"
+#include "search/bayes.hpp"
 #include "search/cache.hpp"
 #include "search/evaluator.hpp"
 #include "search/pareto.hpp"
@@ -109,7 +113,7 @@ std::vector<search::Record> distinct(const std::vector<search::Record>& history)
 int usage() {
   std::fprintf(stderr,
                "usage: bench_search_real STUDY.toml [--anchor-evals N] [--subproblems K] "
-               "[--sweep-evals N] [--chains C] [--initial-samples N] [--threads T] [--seed S] "
+               "[--sweep-evals N] [--chains C] [--initial-samples N] [--bayes-evals N] [--batch-size Q] [--threads T] [--seed S] "
                "[--cache FILE] [--csv FILE] "
                "[--stop-file FILE]\n");
   return 2;
@@ -121,7 +125,9 @@ int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string study_path = argv[1];
   int anchor_evals = 3, subproblems = 4, sweep_evals = 3, chains = 2, threads = 2;
-  int initial_samples = -2;  // -2: the study's pareto.initial_samples
+  int initial_samples = -2;  // -2: the study's pareto.initial_samples (or bayes.initial_samples)
+  int bayes_evals = 0;       // > 0: the Gaussian-process search with this budget instead of epsilon
+  int batch_size = 0;        // the Gaussian-process search's q (0: the study's bayes.batch_size)
   std::uint64_t seed = 1;
   std::string cache_path = "results/bench-search-real.cache", csv_path, stop_file;
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -131,6 +137,8 @@ int main(int argc, char** argv) {
     else if (key == "--sweep-evals") sweep_evals = std::atoi(value.c_str());
     else if (key == "--chains") chains = std::atoi(value.c_str());
     else if (key == "--initial-samples") initial_samples = std::atoi(value.c_str());
+    else if (key == "--bayes-evals") bayes_evals = std::atoi(value.c_str());
+    else if (key == "--batch-size") batch_size = std::atoi(value.c_str());
     else if (key == "--threads") threads = std::atoi(value.c_str());
     else if (key == "--seed") seed = std::strtoull(value.c_str(), nullptr, 10);
     else if (key == "--cache") cache_path = value;
@@ -139,7 +147,7 @@ int main(int argc, char** argv) {
     else return usage();
   }
   if (anchor_evals < 1 || subproblems < 1 || sweep_evals < 1 || chains < 1 || threads < 1 ||
-      initial_samples < -2)
+      initial_samples < -2 || bayes_evals < 0 || batch_size < 0)
     return usage();
 
   try {
@@ -162,7 +170,27 @@ int main(int argc, char** argv) {
 
     std::vector<Method> methods;
     // 1. The search.
-    {
+    if (bayes_evals > 0) {
+      search::BayesOptions bo = study.bayes;
+      bo.max_evaluations = bayes_evals;
+      bo.threads = threads;
+      if (batch_size > 0) bo.batch_size = batch_size;
+      if (initial_samples >= -1) bo.initial_samples = initial_samples;
+      const double w0 = now_seconds(), c0 = cpu_seconds();
+      const search::ParetoResult r = search::bayes_front(
+          problem, {0, 1}, bo, &cache, [&](const search::ParetoProgress& s) {
+            std::fprintf(stderr, "search: %ld fresh, %ld cached, rounds %d/%d, front %zu\n",
+                         s.evaluations, s.cache_hits, s.subproblems_done, s.subproblems_total,
+                         s.front_size);
+          });
+      Method m{"bayes_search", distinct(r.history), now_seconds() - w0, cpu_seconds() - c0,
+               r.evaluations};
+      std::printf("search_status=%s message=\"%s\" history=%zu distinct=%zu fresh=%ld cached=%ld "
+                  "own_hypervolume=%.4f initial_samples=%zu\n",
+                  core::to_string(r.status), r.message.c_str(), r.history.size(), m.records.size(),
+                  r.evaluations, r.cache_hits, r.hypervolume, r.initial_samples);
+      methods.push_back(std::move(m));
+    } else {
       search::ParetoOptions po = study.pareto;
       po.anchor_search.max_evaluations = anchor_evals;
       po.sweep_search.max_evaluations = sweep_evals;

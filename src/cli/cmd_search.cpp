@@ -14,14 +14,18 @@
 // study and keeps the cache, the other ranks evaluate its requests (study/mpi_farm.hpp and
 // docs/cluster.md).
 #include <omp.h>
+#include <signal.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <utility>
 
 #include "cli/command.hpp"
@@ -29,7 +33,9 @@
 #include "cli/study_command.hpp"
 #include "core/error.hpp"
 #include "core/format.hpp"
+#include "core/stop.hpp"
 #include "io/report.hpp"
+#include "io/run_folder.hpp"
 #include "io/study_io.hpp"
 #include "search/cache.hpp"
 #include "study/candidates.hpp"
@@ -52,6 +58,42 @@ study::Study load_checked_study(const CommonOptions& common, bool no_final) {
   return common.seed_given ? study::with_seeds_from(std::move(study), common.seed) : study;
 }
 
+/// SIGINT / SIGTERM during a study: the search's evaluations run inside parallel loops that cannot be
+/// unwound, and every completed evaluation is already a flushed record of the journal. So a watcher
+/// polls for the stop request, seals the journal (no record half-written), says how to resume and
+/// ends the process; the evaluations in flight are dropped and the run folder, written only at the
+/// end, is not started. The same command resumes from the journal. A second signal ends the process
+/// at once (core::install_stop_handlers).
+class JournalStopWatch {
+ public:
+  JournalStopWatch(const CommonOptions& common, search::FileCache& cache)
+      : thread_([this, &common, &cache] {
+          while (!done_.load()) {
+            if (const int sig = core::stop_signal(); sig != 0) {
+              cache.seal();
+              std::fprintf(stderr,
+                           "\nfgscaffold: %s stopped by %s: every completed evaluation is in the journal %s "
+                           "(the evaluations in flight are dropped); resume with the same command: %s\n",
+                           common.subcommand.c_str(), sig == SIGINT ? "SIGINT" : "SIGTERM",
+                           cache.path().string().c_str(), common.resume_command.c_str());
+              std::fflush(stderr);
+              std::_Exit(128 + sig);
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+          }
+        }) {}
+  JournalStopWatch(const JournalStopWatch&) = delete;
+  JournalStopWatch& operator=(const JournalStopWatch&) = delete;
+  ~JournalStopWatch() {
+    done_.store(true);
+    thread_.join();
+  }
+
+ private:
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
 /// Run `study` in this process (evaluations on its threads, or on `farm`'s workers), with the cache
 /// and the run folder of this process.
 int run_here(const CommonOptions& common, const study::Study& study, bool pareto,
@@ -61,7 +103,12 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
   const std::filesystem::path cache_path =
       cache_option.empty() ? std::filesystem::path(out_dir.string() + ".cache")
                            : std::filesystem::path(cache_option);
+  // Held to the end: a second study on this run folder or on this journal is refused, so two
+  // processes never interleave records.
+  const io::RunLock folder_lock(out_dir);
+  const io::RunLock journal_lock(cache_path, "--cache", io::RunLock::Claim::kFile);
   search::FileCache cache(cache_path);
+  const JournalStopWatch stop_watch(common, cache);
   const std::size_t foreign = cache.count_keys(
       [&study](const std::string& key) { return study::is_foreign_cache_key(study, key); });
   if (foreign > 0)

@@ -22,6 +22,7 @@ struct CommonOptions {
   bool seed_given = false;  ///< --seed was on the command line
   bool quiet = false;
   std::string subcommand;
+  std::string resume_command;  ///< the command line again (shell-quoted, without --fresh)
 
   /// The run folder to write: --out, or results/<input stem>-<subcommand>.
   std::filesystem::path run_dir() const;

@@ -51,9 +51,10 @@ std::filesystem::path CommonOptions::run_dir() const {
 
 namespace {
 
-/// Subcommands whose loops poll core::stop_requested() and stop cleanly on SIGINT / SIGTERM. The
-/// others keep the default action (they stage their run folder, so a kill leaves nothing behind).
-const std::set<std::string> kStopsCleanly = {"evaluate"};
+/// Subcommands that stop cleanly on SIGINT / SIGTERM: evaluate's day loop polls core::stop_requested()
+/// and checkpoints; search and pareto seal their journal and exit (cmd_search.cpp). The others keep
+/// the default action (they stage their run folder, so a kill leaves nothing behind).
+const std::set<std::string> kStopsCleanly = {"evaluate", "search", "pareto"};
 
 /// One line for a CLI11 parse error, in the form of every other bad-input message.
 std::string parse_error_line(const CLI::ParseError& e, const std::string& subcommand) {
@@ -151,6 +152,7 @@ int main(int argc, char** argv) {
   for (auto& [name, command] : table()) {
     if (!app.got_subcommand(name)) continue;
     common.subcommand = name;
+    common.resume_command = resume_command(argc, argv);
     if (common.threads > 0) omp_set_num_threads(common.threads);
     if (kStopsCleanly.count(name)) fgs::core::install_stop_handlers();
     try {
@@ -160,7 +162,7 @@ int main(int argc, char** argv) {
       return 2;
     } catch (const fgs::core::Interrupted& e) {
       std::cerr << "fgscaffold: " << e.what() << "; resume with the same command: "
-                << resume_command(argc, argv) << "\n";
+                << common.resume_command << "\n";
       return 128 + fgs::core::stop_signal();  // the shell's code for a process ended by that signal
     } catch (const std::bad_alloc&) {
       std::cerr << "error: out of memory (the up-front estimate was exceeded; lower the resolution or "

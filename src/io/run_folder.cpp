@@ -146,11 +146,12 @@ std::string read_file(const fs::path& path) {
 
 // ---------------------------------------------------------------- RunLock
 
-RunLock::RunLock(const fs::path& given, const std::string& option) {
+RunLock::RunLock(const fs::path& given, const std::string& option, Claim claim) {
   const fs::path final_dir = without_trailing_slash(given);
   const std::string shown = given.string();
-  if (const std::string why = not_replaceable(final_dir); !why.empty())
-    throw core::InputError("", option, shown, why);
+  if (claim == Claim::kRunFolder)
+    if (const std::string why = not_replaceable(final_dir); !why.empty())
+      throw core::InputError("", option, shown, why);
   const fs::path dir = parent_of(final_dir);
   std::error_code ec;
   for (fs::path p = dir; !p.empty() && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path()) {
@@ -186,7 +187,7 @@ void RunLock::acquire(const std::string& option, const std::string& shown, const
       if (err == EWOULDBLOCK)
         throw std::runtime_error(shown + " is in use by another fgscaffold process" +
                                  (holder[0] ? std::string(" (pid ") + holder + ")" : std::string()) +
-                                 ": wait for it to finish, or choose another --out");
+                                 ": wait for it to finish, or choose another " + option);
       throw std::runtime_error("cannot lock " + lock_path_.string() + ": " + cause(err));
     }
     // The holder before us removes the file when it is done: if that happened between our open and

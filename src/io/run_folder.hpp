@@ -28,9 +28,13 @@ std::string read_file(const std::filesystem::path& path);
 /// manifest.json: never replaced), when its parent folder cannot be written, or when another process
 /// holds the claim (std::runtime_error; the lock file `.<name>.lock` beside it names that process).
 /// Folders it creates for the run folder are removed again if they are still empty at the end.
+/// With Claim::kFile the path is any file the run appends to (a study's journal, option --cache): the
+/// same lock beside it, without the run-folder checks.
 class RunLock {
  public:
-  explicit RunLock(const std::filesystem::path& final_dir, const std::string& option = "--out");
+  enum class Claim { kRunFolder, kFile };
+  explicit RunLock(const std::filesystem::path& final_dir, const std::string& option = "--out",
+                   Claim claim = Claim::kRunFolder);
   RunLock(const RunLock&) = delete;
   RunLock& operator=(const RunLock&) = delete;
   ~RunLock();

@@ -192,4 +192,9 @@ void FileCache::store(const std::string& key, const Outcome& outcome) {
   }
 }
 
+void FileCache::seal() {
+  mutex_.lock();  // never released: the process exits
+  if (out_) out_.flush();
+}
+
 }  // namespace fgs::search

@@ -56,6 +56,9 @@ class FileCache : public MemoryCache {
   /// False if the file could not be opened for appending (stores are then kept in memory only).
   bool writable() const { return out_.good(); }
   const std::filesystem::path& path() const { return path_; }
+  /// Flush, and hold the cache's lock until the process ends: once this returns no record is being
+  /// written, and none will be (for a process about to exit on a stop request).
+  void seal();
 
  private:
   std::filesystem::path path_;

@@ -1,0 +1,122 @@
+// End-to-end `fgscaffold pareto` on the tiny study of tests/mpi/data (real coupled evaluator, a few
+// seconds a run): SIGINT or SIGTERM mid-study seals the journal, says how to resume and writes no run
+// folder, and the same command resumes to the front of an uninterrupted run, repeating no
+// evaluation; a second process on the same journal is refused while the first runs.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <set>
+#include <thread>
+
+#include "cli_test_util.hpp"
+
+namespace {
+
+using namespace fgs::test;
+namespace fs = std::filesystem;
+
+const char* kSuite = "test_study_cli";
+const fs::path kStudy = fs::path(FGS_SOURCE_DIR) / "tests" / "mpi" / "data" / "tiny_study.toml";
+
+std::string pareto_args(const fs::path& out, const std::string& extra = "") {
+  return "pareto " + kStudy.string() + " --threads 1 --quiet --out " + out.string() +
+         (extra.empty() ? "" : " " + extra);
+}
+
+/// Complete lines of a journal, and whether every key among them is there once.
+std::pair<std::size_t, bool> journal_lines(const fs::path& cache) {
+  const std::string text = fs::exists(cache) ? read_text(cache) : "";
+  std::size_t lines = 0;
+  std::set<std::string> keys;
+  bool unique = true;
+  std::size_t start = 0;
+  for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
+    const std::string line = text.substr(start, end - start);
+    const auto a = line.find('\t'), b = line.find('\t', a + 1);
+    if (a == std::string::npos || b == std::string::npos) continue;
+    ++lines;
+    unique = keys.insert(line.substr(a + 1, b - a - 1)).second && unique;
+  }
+  return {lines, unique};
+}
+
+/// Wait (bounded) until the journal holds `records` complete lines or the child ends.
+bool wait_for_records(const fs::path& cache, std::size_t records, Child& child) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (journal_lines(cache).first < records) {
+    if (!child.running() || std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+/// The uninterrupted run the others compare with (made once).
+fs::path reference() {
+  const fs::path out = fs::path(FGS_BINARY_DIR) / kSuite / "reference" / "run";
+  BuildLock lock(out.parent_path() / ".lock");
+  if (!fs::exists(out / "pareto.csv")) {
+    fs::remove(out.string() + ".cache");
+    const Result r = run_exe(pareto_args(out), out.parent_path() / "stderr.txt");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  }
+  return out;
+}
+
+void stop_and_resume(int sig) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run", cache = run.string() + ".cache";
+  fs::remove_all(run);
+  fs::remove(cache);
+  std::size_t left = 0;
+  {
+    Child child(pareto_args(run), dir / "stderr.txt");
+    ASSERT_TRUE(wait_for_records(cache, 3, child)) << read_text(dir / "stderr.txt");
+    child.signal(sig);
+    const Result r = child.wait();
+    EXPECT_EQ(r.exit_code, 128 + sig) << r.err;
+    EXPECT_NE(r.err.find(std::string("pareto stopped by ") + (sig == SIGINT ? "SIGINT" : "SIGTERM")),
+              std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("resume with the same command: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("pareto " + kStudy.string()), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(run)) << "no run folder from a stopped study";
+  EXPECT_TRUE(entries_starting(dir, ".run.partial").empty());
+  // Every record the stopped run left is whole (its last byte a newline) and there once.
+  const std::string text = read_text(cache);
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n');
+  const auto [records, unique] = journal_lines(cache);
+  left = records;
+  EXPECT_GE(left, 3u);
+  EXPECT_TRUE(unique);
+  // The same command resumes to the uninterrupted front; nothing in the journal is evaluated again.
+  const Result r = run_exe(pareto_args(run), dir / "stderr2.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path ref = reference();
+  EXPECT_EQ(read_text(run / "pareto.csv"), read_text(ref / "pareto.csv"));
+  const auto [after, still_unique] = journal_lines(cache);
+  EXPECT_TRUE(still_unique) << "a resumed study evaluated a journal record again";
+  EXPECT_EQ(after, journal_lines(ref.string() + ".cache").first);
+}
+
+}  // namespace
+
+TEST(StudyCli, SigintSealsTheJournalAndTheSameCommandResumes) { stop_and_resume(SIGINT); }
+
+TEST(StudyCli, SigtermSealsTheJournalAndTheSameCommandResumes) { stop_and_resume(SIGTERM); }
+
+TEST(StudyCli, ASecondStudyOnTheSameJournalIsRefused) {
+  const fs::path dir = test_dir(kSuite), cache = dir / "shared.cache";
+  fs::remove(cache);
+  fs::remove_all(dir / "a");
+  fs::remove_all(dir / "b");
+  Child first(pareto_args(dir / "a", "--cache " + cache.string()), dir / "stderr_a.txt");
+  ASSERT_TRUE(wait_for_records(cache, 1, first)) << read_text(dir / "stderr_a.txt");
+  const Result second = run_exe(pareto_args(dir / "b", "--cache " + cache.string()), dir / "stderr_b.txt");
+  EXPECT_EQ(second.exit_code, 1) << second.err;
+  EXPECT_NE(second.err.find("is in use by another fgscaffold process"), std::string::npos) << second.err;
+  EXPECT_NE(second.err.find("--cache"), std::string::npos) << second.err;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+  EXPECT_EQ(first.wait().exit_code, 0);
+  EXPECT_TRUE(journal_lines(cache).second);
+}
