@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "abm/regeneration_model.hpp"
+#include "abm/rules.hpp"
 #include "defect/defect_spec.hpp"
 #include "defect/materials.hpp"
 #include "evaluate/regeneration.hpp"
+#include "fem/poroelastic.hpp"
 #include "geometry/design.hpp"
 #include "io/defect_io.hpp"
 
@@ -183,4 +186,43 @@ TEST(Regeneration, TissuePropertiesUpdatedByElementEqualAFullAverage) {
     changed_days += std::count(cells.tissue_changed().begin(), cells.tissue_changed().end(), 1) > 0;
   }
   EXPECT_GT(changed_days, 5);
+}
+
+TEST(Regeneration, MinresAtTheProductionToleranceMatchesTheDirectSolverOnAPlatedModel) {
+  // The poroelastic problems the day loop builds for the tiny plated defect (plate, screws, callus,
+  // scaffold, tissue from real cell days), each solved by MINRES at the default tolerance and by
+  // the direct solver: the stimulus S stays within 0.5 % of its largest value of the direct one's
+  // (measured: 0.31 % and 0.27 %), and at most 0.2 % of the elements fall in another Table 3 band
+  // (measured: 1 and 2 of 1776, elements whose S lies that close to a band bound). Identical bands
+  // everywhere would need a tighter tolerance than the production one (docs/model.md).
+  evaluate::RegenerationOptions o = tiny_options(1);
+  std::vector<fem::PoroelasticProblem> problems;
+  o.on_poroelastic_problem = [&](int, const fem::PoroelasticProblem& p) { problems.push_back(p); };
+  (void)evaluate::run_regeneration(tiny_case(), o);
+  ASSERT_GE(problems.size(), 2u);
+  fem::PoroelasticOptions direct, iterative;
+  direct.linear_solver = fem::PoroLinearSolver::kDirect;
+  iterative.linear_solver = fem::PoroLinearSolver::kMinres;  // default relative_tolerance
+  for (std::size_t u : {std::size_t(0), problems.size() - 1}) {
+    const auto a = fem::solve_poroelastic(problems[u], direct);
+    const auto b = fem::solve_poroelastic(problems[u], iterative);
+    ASSERT_EQ(a.status, core::SolveStatus::kConverged);
+    ASSERT_EQ(b.status, core::SolveStatus::kConverged);
+    EXPECT_GT(b.iterations, 0);
+    ASSERT_EQ(a.octahedral_shear_strain.size(), b.octahedral_shear_strain.size());
+    double s_max = 0, ds_max = 0;
+    std::size_t other_band = 0, stimulated = 0;
+    for (std::size_t e = 0; e < a.octahedral_shear_strain.size(); ++e) {
+      const double sa = abm::stimulus(a.octahedral_shear_strain[e], a.fluid_velocity_mm_per_s[e]);
+      const double sb = abm::stimulus(b.octahedral_shear_strain[e], b.fluid_velocity_mm_per_s[e]);
+      s_max = std::max(s_max, sa);
+      ds_max = std::max(ds_max, std::abs(sa - sb));
+      stimulated += sa > 0;
+      other_band += abm::phenotype_for(sa) != abm::phenotype_for(sb);
+    }
+    EXPECT_GT(stimulated, 0u) << "update " << u;
+    EXPECT_LT(ds_max, 5e-3 * s_max) << "update " << u << ": " << ds_max << " of " << s_max;
+    EXPECT_LE(double(other_band), 2e-3 * double(stimulated))
+        << "update " << u << ": " << other_band << " of " << stimulated;
+  }
 }

@@ -138,7 +138,7 @@ TEST(StudyIo, CacheKeyFollowsTheDefectFileContentAndTheModelVersion) {
 TEST(StudyIo, BayesTableIsStrictAndOnlyWithTheBayesMethod) {
   const study::Study d = io::load_study((kStudies / "femur_poroelastic.toml").string());
   EXPECT_EQ(d.front_method, study::FrontMethod::kBayes);
-  EXPECT_EQ(d.bayes.max_evaluations, 16);
+  EXPECT_EQ(d.bayes.max_evaluations, 24);
   EXPECT_EQ(d.bayes.batch_size, 2);
   EXPECT_EQ(d.bayes.acquisition, search::Acquisition::kEhvi);
   EXPECT_EQ(d.objectives, (std::vector<std::string>{"ingrowth", "p99_von_mises"}));

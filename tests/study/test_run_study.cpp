@@ -253,6 +253,7 @@ TEST(StudyRun, BayesStudyFindsAFrontWhateverTheThreadCount) {
   study::Study s = io::load_study((kStudies / "femur_poroelastic.toml").string());
   s.references.clear();
   s.closure_panels = 16;
+  s.bayes.max_evaluations = 16;
   const fs::path root = fs::path(FGS_BINARY_DIR) / "test-study-run" / "bayes";
   fs::remove_all(root);
   std::atomic<long> calls{0};
