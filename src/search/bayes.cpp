@@ -669,33 +669,45 @@ std::vector<double> BayesOptimiser::propose_one(const Models& base,
     for (const auto& k : known_u) s = std::min(s, distance2(u, k));
     return s;
   };
+  auto raw_point = [&](const std::vector<double>& u) {
+    std::vector<double> x(d);
+    for (std::size_t k = 0; k < d; ++k)
+      x[k] = std::clamp(lower[k] + u[k] * (upper[k] - lower[k]), lower[k], upper[k]);
+    return x;
+  };
+  // The problem's cheap admissibility test, asked in rank order only until a candidate passes (the
+  // same candidates in the same order whatever the thread count).
+  auto admissible = [&](const std::vector<double>& u) {
+    return !problem_.admissible || problem_.admissible(raw_point(u));
+  };
   const std::vector<double>* chosen = nullptr;
   double chosen_value = kNegInf;
   for (const auto& [v, u] : ranked) {
     if (!std::isfinite(v)) break;
-    if (separation2(u) > kMinSeparation * kMinSeparation) {
+    if (separation2(u) > kMinSeparation * kMinSeparation && admissible(u)) {
       chosen = &u;
       chosen_value = v;
       break;
     }
   }
   if (!chosen) {
-    // The acquisition vanishes everywhere (or nothing succeeded yet): the most isolated candidate.
-    double best = -1;
-    for (const auto& u : pool) {
-      const double s = separation2(u);
-      if (s > best) {
-        best = s;
-        chosen = &u;
+    // The acquisition vanishes everywhere (or nothing succeeded yet): the most isolated admissible
+    // candidate.
+    std::vector<std::pair<double, int>> isolation;
+    for (int i = 0; i < n_pool; ++i) isolation.emplace_back(separation2(pool[i]), i);
+    std::stable_sort(isolation.begin(), isolation.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& [s, i] : isolation) {
+      if (!(s > kMinSeparation * kMinSeparation)) break;
+      if (admissible(pool[i])) {
+        chosen = &pool[i];
+        break;
       }
     }
-    if (!chosen || !(best > kMinSeparation * kMinSeparation)) return {};
+    if (!chosen) return {};
   }
   info_.best_acquisition = std::isfinite(chosen_value) ? std::exp(chosen_value) : 0.0;
-  std::vector<double> x(d);
-  for (std::size_t k = 0; k < d; ++k)
-    x[k] = std::clamp(lower[k] + (*chosen)[k] * (upper[k] - lower[k]), lower[k], upper[k]);
-  return x;
+  return raw_point(*chosen);
 }
 
 ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> obj,

@@ -38,6 +38,10 @@ struct Problem {
   std::size_t constraint_count = 0;
   EvaluateFn evaluate;
   KeyFn key;  ///< empty: default_key
+  /// Optional cheap test (well under an evaluation's cost; thread-safe) that x can be evaluated at
+  /// all, e.g. that a design's porosity closure has a solution. The Bayesian search proposes only
+  /// points that pass it (its initial design excepted); empty: every point of the box.
+  std::function<bool(std::span<const double> x)> admissible;
   /// Empty if valid, else the first rule broken (bounds finite and ordered, evaluate set, ...).
   std::string validate() const;
 };

@@ -206,6 +206,9 @@ search::Problem make_problem(const Study& study, const ResolvedObjectives& resol
   p.evaluate = [&study, &resolved, &f, &evaluator, &memo](std::span<const double> x) {
     return evaluate_candidate(study, resolved, memo.get(x), f, evaluator);
   };
+  // Feasibility before cost: the closure (memoised, milliseconds) rules out a design that cannot be
+  // built at the target porosity before any evaluation is proposed for it.
+  p.admissible = [&memo](std::span<const double> x) { return memo.get(x).ok; };
   return p;
 }
 

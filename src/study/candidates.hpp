@@ -77,7 +77,9 @@ search::Outcome evaluate_candidate(const Study& study, const ResolvedObjectives&
                                    const DesignEvaluator& evaluator);
 
 /// The search problem of `study` at fidelity `f`: one variable per study variable, the study's
-/// objectives and constraints; keys from study_cache_key. Every argument must outlive the problem.
+/// objectives and constraints; keys from study_cache_key; admissible: the candidate's porosity
+/// closure has a solution (so the Bayesian search proposes no design that cannot be built). Every
+/// argument must outlive the problem.
 search::Problem make_problem(const Study& study, const ResolvedObjectives& resolved, const Fidelity& f,
                              const DesignEvaluator& evaluator, CandidateMemo& memo);
 

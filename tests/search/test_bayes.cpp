@@ -272,6 +272,36 @@ TEST(Bayes, FailureClassifierSteersAwayFromFailedRegion) {
   EXPECT_GE(hv_with, hv_without - 0.01);
 }
 
+TEST(Bayes, AdmissibilityTestKeepsEveryProposalBuildable) {
+  // The same hole, now known in advance by a cheap test (as the porosity closure tells a design that
+  // cannot be built): no model-based proposal falls in it, at 1 and 2 threads alike.
+  Problem p = two_objective(true);
+  const EvaluateFn inner = p.evaluate;
+  auto buildable = [](std::span<const double> x) { return !(x[0] > 0.35 && x[0] < 0.65); };
+  p.evaluate = [inner, buildable](std::span<const double> x) {
+    if (!buildable(x)) {
+      Outcome o;
+      o.ok = false;
+      o.reason = "cannot be built";
+      return o;
+    }
+    return inner(x);
+  };
+  p.admissible = buildable;
+  auto run = [&](int threads) {
+    BayesOptions o = small_options(36);
+    o.threads = threads;
+    o.batch_size = 2;
+    return bayes_front(p, {0, 1}, o);
+  };
+  const ParetoResult one = run(1), two = run(2);
+  ASSERT_EQ(one.history.size(), 36u);
+  for (std::size_t i = one.initial_samples; i < one.history.size(); ++i)
+    EXPECT_TRUE(one.history[i].outcome.ok) << "proposal " << i << " in the hole";
+  ASSERT_EQ(one.history.size(), two.history.size());
+  for (std::size_t i = 0; i < one.history.size(); ++i) EXPECT_EQ(one.history[i].x, two.history[i].x);
+}
+
 TEST(BayesOptimiser, AskTellHandsOutTheDesignThenAvoidsPendingPoints) {
   const Problem p = two_objective(true);
   BayesOptimiser opt(p, {0, 1}, small_options(30, 1));
