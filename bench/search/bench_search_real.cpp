@@ -169,44 +169,35 @@ int main(int argc, char** argv) {
     };
 
     std::vector<Method> methods;
-    // 1. The search.
-    if (bayes_evals > 0) {
-      search::BayesOptions bo = study.bayes;
-      bo.max_evaluations = bayes_evals;
-      bo.threads = threads;
-      if (batch_size > 0) bo.batch_size = batch_size;
-      if (initial_samples >= -1) bo.initial_samples = initial_samples;
+    // 1. The search: the Gaussian-process one with --bayes-evals, else the epsilon-constraint sweep.
+    {
+      const bool bayes = bayes_evals > 0;
+      auto report = [&](const search::ParetoProgress& s) {
+        std::fprintf(stderr, "search: %ld fresh, %ld cached, %s %d/%d, front %zu\n", s.evaluations,
+                     s.cache_hits, bayes ? "rounds" : "sub-problems", s.subproblems_done,
+                     s.subproblems_total, s.front_size);
+      };
       const double w0 = now_seconds(), c0 = cpu_seconds();
-      const search::ParetoResult r = search::bayes_front(
-          problem, {0, 1}, bo, &cache, [&](const search::ParetoProgress& s) {
-            std::fprintf(stderr, "search: %ld fresh, %ld cached, rounds %d/%d, front %zu\n",
-                         s.evaluations, s.cache_hits, s.subproblems_done, s.subproblems_total,
-                         s.front_size);
-          });
-      Method m{"bayes_search", distinct(r.history), now_seconds() - w0, cpu_seconds() - c0,
-               r.evaluations};
-      std::printf("search_status=%s message=\"%s\" history=%zu distinct=%zu fresh=%ld cached=%ld "
-                  "own_hypervolume=%.4f initial_samples=%zu\n",
-                  core::to_string(r.status), r.message.c_str(), r.history.size(), m.records.size(),
-                  r.evaluations, r.cache_hits, r.hypervolume, r.initial_samples);
-      methods.push_back(std::move(m));
-    } else {
-      search::ParetoOptions po = study.pareto;
-      po.anchor_search.max_evaluations = anchor_evals;
-      po.sweep_search.max_evaluations = sweep_evals;
-      po.subproblems = subproblems;
-      po.chains = chains;
-      po.threads = threads;
-      if (initial_samples >= -1) po.initial_samples = initial_samples;
-      const double w0 = now_seconds(), c0 = cpu_seconds();
-      const search::ParetoResult r = search::pareto_front(
-          problem, {0, 1}, po, &cache, [&](const search::ParetoProgress& s) {
-            std::fprintf(stderr, "search: %ld fresh, %ld cached, sub-problems %d/%d, front %zu\n",
-                         s.evaluations, s.cache_hits, s.subproblems_done, s.subproblems_total,
-                         s.front_size);
-          });
-      Method m{"epsilon_search", distinct(r.history), now_seconds() - w0, cpu_seconds() - c0,
-               r.evaluations};
+      search::ParetoResult r;
+      if (bayes) {
+        search::BayesOptions bo = study.bayes;
+        bo.max_evaluations = bayes_evals;
+        bo.threads = threads;
+        if (batch_size > 0) bo.batch_size = batch_size;
+        if (initial_samples >= -1) bo.initial_samples = initial_samples;
+        r = search::bayes_front(problem, {0, 1}, bo, &cache, report);
+      } else {
+        search::ParetoOptions po = study.pareto;
+        po.anchor_search.max_evaluations = anchor_evals;
+        po.sweep_search.max_evaluations = sweep_evals;
+        po.subproblems = subproblems;
+        po.chains = chains;
+        po.threads = threads;
+        if (initial_samples >= -1) po.initial_samples = initial_samples;
+        r = search::pareto_front(problem, {0, 1}, po, &cache, report);
+      }
+      Method m{bayes ? "bayes_search" : "epsilon_search", distinct(r.history), now_seconds() - w0,
+               cpu_seconds() - c0, r.evaluations};
       std::printf("search_status=%s message=\"%s\" history=%zu distinct=%zu fresh=%ld cached=%ld "
                   "own_hypervolume=%.4f initial_samples=%zu\n",
                   core::to_string(r.status), r.message.c_str(), r.history.size(), m.records.size(),
