@@ -19,6 +19,7 @@
 #include "cli/option_checks.hpp"
 #include "core/error.hpp"
 #include "core/memory.hpp"
+#include "core/rng.hpp"
 #include "core/stop.hpp"
 
 namespace fgs::cli {
@@ -118,7 +119,7 @@ int main(int argc, char** argv) {
     // Read signed, so that "-5" is refused instead of wrapping to a huge unsigned seed.
     seed_options.push_back(
         sub->add_option("--seed", seed, "ABM random seed of the first replicate (others: seed + 1, ...)")
-            ->check(integer_in("--seed", 0, 9000000000000000)));
+            ->check(integer_in("--seed", 0, static_cast<std::int64_t>(fgs::core::kMaxSeed))));
     sub->add_option("--max-memory-gb", max_memory_gb,
                     "refuse to start when the estimated peak memory exceeds this (default: the memory available)")
         ->check(number_in("--max-memory-gb", 0.0, 1e6, true));

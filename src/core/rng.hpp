@@ -5,6 +5,10 @@
 
 namespace fgs::core {
 
+/// Largest seed any input accepts: seeds are written to JSON records, whose numbers hold integers
+/// exactly only up to 2^53 (9.007e15).
+inline constexpr std::uint64_t kMaxSeed = 9'000'000'000'000'000;
+
 /// xoshiro256** generator seeded through SplitMix64 from (seed, stream).
 class Rng {
  public:

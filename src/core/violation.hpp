@@ -1,14 +1,33 @@
 #pragma once
 /// The one validation convention of options structs: `validate()` returns the first rule broken as
 /// {key, value, rule} (empty when valid); readers and flags add the file or option context and throw
-/// core::InputError.
+/// core::InputError. Keys are the member names (nested members dotted, "anchor_search.restarts").
 #include <string>
+
+#include "core/format.hpp"
 
 namespace fgs::core {
 
 struct Violation {
   std::string key, value, rule;
   bool ok() const { return key.empty(); }
+  /// "key = value: rule", for messages without a file.
+  std::string text() const { return key + " = " + value + ": " + rule; }
+  /// The same violation of a nested member: key "prefix.key".
+  Violation nested(const std::string& prefix) const {
+    return ok() ? *this : Violation{prefix + "." + key, value, rule};
+  }
 };
+
+/// A violation of `key` with the number `value` as message text.
+inline Violation broken(const std::string& key, double value, std::string rule) {
+  return {key, format_number(value), std::move(rule)};
+}
+
+/// "must be in [lo, hi]" ("(lo, hi]" when lo is excluded), the bounds as format_number writes them.
+inline std::string in_range_rule(double lo, double hi, bool lo_excluded = false) {
+  return std::string("must be in ") + (lo_excluded ? "(" : "[") + format_number(lo) + ", " +
+         format_number(hi) + "]";
+}
 
 }  // namespace fgs::core

@@ -2,11 +2,13 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -118,6 +120,18 @@ std::int64_t StrictTable::integer(const std::string& key, Range range) const {
 std::int64_t StrictTable::integer_or(const std::string& key, std::int64_t fallback,
                                      Range range) const {
   return has(key) ? integer(key, range) : fallback;
+}
+
+int StrictTable::int_or(const std::string& key, int fallback) const {
+  if (!has(key)) return fallback;
+  const std::int64_t i = integer(key);
+  return static_cast<int>(std::clamp<std::int64_t>(i, std::numeric_limits<int>::min(),
+                                                   std::numeric_limits<int>::max()));
+}
+
+std::string StrictTable::text(const std::string& key) const {
+  const toml::node* node = table_->get(key);
+  return node ? describe(*node) : std::string();
 }
 
 std::string StrictTable::string(const std::string& key,

@@ -38,6 +38,11 @@ class StrictTable {
   /// Required integer in range.
   std::int64_t integer(const std::string& key, Range range = {}) const;
   std::int64_t integer_or(const std::string& key, std::int64_t fallback, Range range = {}) const;
+  /// Optional integer for an int field whose rule an options struct owns: type-checked only, and
+  /// saturated to int's range (every such rule lies inside it, so the options still refuse it).
+  int int_or(const std::string& key, int fallback) const;
+  /// The value of a present key as messages show it (its text in the file for an integer).
+  std::string text(const std::string& key) const;
   /// Required string; if `allowed` is non-empty the value must be one of them.
   std::string string(const std::string& key, const std::vector<std::string>& allowed = {}) const;
   std::string string_or(const std::string& key, const std::string& fallback,

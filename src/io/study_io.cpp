@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "core/error.hpp"
+#include "core/rng.hpp"
 #include "io/csv.hpp"
 #include "io/defect_io.hpp"
 #include "io/design_io.hpp"
@@ -28,23 +30,39 @@ Enum enum_from(const StrictTable& t, const std::string& key, const std::vector<s
   return static_cast<Enum>(std::find(names.begin(), names.end(), value) - names.begin());
 }
 
+/// Throws an options struct's violation `v` (if any) as an error of table `t`. `file_keys` renames
+/// members to the table's keys where they differ; a key the table holds shows the file's text (an
+/// integer read saturated by int_or would otherwise show the saturated value).
+void fail_on(const StrictTable& t, const core::Violation& v,
+             const std::map<std::string, std::string>& file_keys = {}) {
+  if (v.ok()) return;
+  const auto renamed = file_keys.find(v.key);
+  const std::string key = renamed != file_keys.end() ? renamed->second : v.key;
+  t.fail(key, t.has(key) ? t.text(key) : v.value, v.rule);
+}
+
+/// A seed: a non-negative integer; its upper bound is the options' rule (core::kMaxSeed).
+std::uint64_t read_seed(const StrictTable& t, const std::string& key, std::uint64_t fallback) {
+  if (!t.has(key)) return fallback;
+  const std::int64_t seed = t.integer(key, {0, 1e300});
+  return static_cast<std::uint64_t>(seed);
+}
+
 /// The fidelity table; its ranges are evaluate::Fidelity::validate's and the element size must tile
 /// the study's defect (defect::element_factor).
 study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& defect) {
   study::Fidelity f;
   auto& fd = f.fidelity;
-  const Range any_int{-1e9, 1e9};  // a type check only: the rules are Fidelity::validate's
-  fd.horizon_days = static_cast<int>(t.integer("horizon_days", any_int));
+  if (!t.has("horizon_days")) t.fail("horizon_days", "", "is required (an integer)");
+  fd.horizon_days = t.int_or("horizon_days", 0);
   fd.fe_element_mm = t.number_or("fe_element_mm", fd.fe_element_mm);
   fd.lattice_mm = t.number_or("lattice_mm", fd.lattice_mm);
   fd.stress_element_mm = t.number_or("stress_element_mm", fd.stress_element_mm);
-  fd.fe_update_every_days =
-      static_cast<int>(t.integer_or("fe_update_every_days", fd.fe_update_every_days, any_int));
-  fd.first_fe_update_day =
-      static_cast<int>(t.integer_or("first_fe_update_day", fd.first_fe_update_day, any_int));
+  fd.fe_update_every_days = t.int_or("fe_update_every_days", fd.fe_update_every_days);
+  fd.first_fe_update_day = t.int_or("first_fe_update_day", fd.first_fe_update_day);
   if (t.has("stimulus"))
     fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
-  if (const core::Violation v = fd.validate(); !v.ok()) t.fail(v.key, v.value, v.rule);
+  fail_on(t, fd.validate());
   if (auto rule = study::lattice_rule(f, defect); !rule.empty())
     t.fail("lattice_mm", format_number(fd.lattice_mm), rule);
   if (auto e = defect::element_factor(defect, fd.fe_element_mm); e.sites == 0)
@@ -53,7 +71,7 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
     t.fail("stress_element_mm", format_number(fd.stress_element_mm), e.rule);
   if (t.has("seeds")) {
     f.seeds.clear();
-    for (double s : t.numbers("seeds", 1, 64, {0, 9.0e15})) {
+    for (double s : t.numbers("seeds", 1, 64, {0, static_cast<double>(core::kMaxSeed)})) {
       if (s != std::floor(s)) t.fail("seeds", format_number(s), "must be whole numbers");
       f.seeds.push_back(static_cast<std::uint64_t>(s));
     }
@@ -148,19 +166,19 @@ study::Study parse_study(const std::string& text, const std::string& name, const
   if (auto final_table = fid.table_opt("final")) s.final_fidelity = read_fidelity(*final_table, s.defect);
 
   // Defaults come from study::default_search_options() / default_pareto_options(); a key only
-  // overrides its field.
+  // overrides its field, and the options' validate() owns every rule (the reader checks types).
   if (auto t = root.table_opt("search")) {
     auto& o = s.search;
     o.algorithm = read_algorithm(*t, "algorithm", o.algorithm);
     o.local = read_algorithm(*t, "local", o.local);
-    o.max_evaluations = static_cast<int>(t->integer_or("max_evaluations", o.max_evaluations, {1, 1000000}));
-    o.xtol_rel = t->number_or("xtol_rel", o.xtol_rel, {0.0, 1.0});
-    o.initial_step = t->number_or("initial_step", o.initial_step, {0.0, 1.0, true});
-    o.restarts = static_cast<int>(t->integer_or("restarts", o.restarts, {0, 100}));
-    o.seed = static_cast<std::uint64_t>(t->integer_or("seed", static_cast<std::int64_t>(o.seed), {0, 9.0e15}));
-    if (auto rule = o.validate(); !rule.empty()) t->fail("local", to_string(o.local), rule);
+    o.max_evaluations = t->int_or("max_evaluations", o.max_evaluations);
+    o.xtol_rel = t->number_or("xtol_rel", o.xtol_rel);
+    o.initial_step = t->number_or("initial_step", o.initial_step);
+    o.restarts = t->int_or("restarts", o.restarts);
+    o.seed = read_seed(*t, "seed", o.seed);
+    fail_on(*t, o.validate());
   }
-  s.pareto = study::default_pareto_options(s.variables.size(), s.search);
+  s.pareto = study::default_pareto_options(s.search);
   if (auto t = root.table_opt("pareto")) {
     auto& p = s.pareto;
     if (t->has("method")) {
@@ -168,22 +186,22 @@ study::Study parse_study(const std::string& text, const std::string& name, const
       if (method == "bayes") s.front_method = study::FrontMethod::kBayes;
       else p.method = *search::scalarisation_from_name(method);
     }
-    p.subproblems = static_cast<int>(t->integer_or("subproblems", p.subproblems, {1, 1000}));
-    p.chains = static_cast<int>(t->integer_or("chains", p.chains, {1, 1000}));
-    p.augmentation = t->number_or("augmentation", p.augmentation, {0.0, 0.5});
-    p.anchor_search.max_evaluations = static_cast<int>(
-        t->integer_or("anchor_evaluations", p.anchor_search.max_evaluations, {1, 1000000}));
-    p.sweep_search.max_evaluations = static_cast<int>(
-        t->integer_or("subproblem_evaluations", p.sweep_search.max_evaluations, {1, 1000000}));
+    p.subproblems = t->int_or("subproblems", p.subproblems);
+    p.chains = t->int_or("chains", p.chains);
+    p.augmentation = t->number_or("augmentation", p.augmentation);
+    p.anchor_search.max_evaluations = t->int_or("anchor_evaluations", p.anchor_search.max_evaluations);
+    p.sweep_search.max_evaluations = t->int_or("subproblem_evaluations", p.sweep_search.max_evaluations);
     const auto algorithm = read_algorithm(*t, "algorithm", s.search.algorithm);
     p.anchor_search.algorithm = p.sweep_search.algorithm = algorithm;
-    p.anchor_tolerance = t->number_or("anchor_tolerance", p.anchor_tolerance, {0.0, 1.0});
-    p.initial_samples =
-        static_cast<int>(t->integer_or("initial_samples", p.initial_samples, {0, 10000}));
+    p.anchor_tolerance = t->number_or("anchor_tolerance", p.anchor_tolerance);
+    p.initial_samples = t->int_or("initial_samples", p.initial_samples);
     if (t->has("reference")) {
-      const auto r = t->numbers("reference", 2, 2, {1.0, 100.0, true});
+      const auto r = t->numbers("reference", 2, 2);
       p.reference = {r[0], r[1]};
     }
+    fail_on(*t, p.validate(),
+            {{"anchor_search.max_evaluations", "anchor_evaluations"},
+             {"sweep_search.max_evaluations", "subproblem_evaluations"}});
   }
   s.bayes.seed = s.search.seed;
   s.bayes.reference = s.pareto.reference;
@@ -192,17 +210,16 @@ study::Study parse_study(const std::string& text, const std::string& name, const
     if (s.front_method != study::FrontMethod::kBayes)
       t->fail("", "[bayes]", "a [bayes] table only with [pareto] method = \"bayes\"");
     auto& b = s.bayes;
-    const Range any_int{-1e9, 1e9};  // a type check only: the rules are BayesOptions::violation's
-    b.max_evaluations = static_cast<int>(t->integer_or("max_evaluations", b.max_evaluations, any_int));
-    b.initial_samples = static_cast<int>(t->integer_or("initial_samples", b.initial_samples, any_int));
-    b.batch_size = static_cast<int>(t->integer_or("batch_size", b.batch_size, any_int));
+    b.max_evaluations = t->int_or("max_evaluations", b.max_evaluations);
+    b.initial_samples = t->int_or("initial_samples", b.initial_samples);
+    b.batch_size = t->int_or("batch_size", b.batch_size);
     if (t->has("acquisition"))
       b.acquisition = *search::acquisition_from_name(t->string("acquisition", {"ehvi", "parego"}));
-    b.candidates = static_cast<int>(t->integer_or("candidates", b.candidates, any_int));
-    b.restarts = static_cast<int>(t->integer_or("restarts", b.restarts, any_int));
-    b.gp_starts = static_cast<int>(t->integer_or("gp_starts", b.gp_starts, any_int));
+    b.candidates = t->int_or("candidates", b.candidates);
+    b.restarts = t->int_or("restarts", b.restarts);
+    b.gp_starts = t->int_or("gp_starts", b.gp_starts);
     b.noise_floor = t->number_or("noise_floor", b.noise_floor);
-    if (const auto v = b.violation()) t->fail(v->key, v->value, v->rule);
+    fail_on(*t, b.validate());
   }
   for (const StrictTable& t : root.tables("reference")) {
     study::Reference r;

@@ -33,12 +33,6 @@ constexpr double kPerturbationSd = 0.03;  ///< their spread (unit cube)
 constexpr double kClassifierLengthMin = 0.1;
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 
-std::string number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
-
 /// Stream id of one model-based proposal: a function of the state, not of the call history.
 std::uint64_t proposal_stream(std::size_t told, std::size_t pending) {
   return 0x62617965ull ^ (static_cast<std::uint64_t>(told) << 20) ^ static_cast<std::uint64_t>(pending);
@@ -244,10 +238,8 @@ const char* to_string(Acquisition acquisition) {
   return "?";
 }
 
-std::optional<OptionViolation> BayesOptions::violation() const {
-  auto broken = [](const char* key, double value, const char* rule) {
-    return OptionViolation{key, number(value), rule};
-  };
+core::Violation BayesOptions::validate() const {
+  using core::broken;
   if (initial_samples < -1 || initial_samples > 100000)
     return broken("initial_samples", initial_samples, "initial_samples in [-1, 100000]");
   if (max_evaluations < 1) return broken("max_evaluations", max_evaluations, "max_evaluations >= 1");
@@ -266,15 +258,10 @@ std::optional<OptionViolation> BayesOptions::violation() const {
   if (!(reference_spread >= 0 && reference_spread <= 1))
     return broken("reference_spread", reference_spread, "reference_spread in [0, 1]");
   if (!(constraint_tol >= 0)) return broken("constraint_tol", constraint_tol, "constraint_tol >= 0");
-  if (!(reference[0] > 1 && reference[1] > 1))
-    return broken("reference", std::min(reference[0], reference[1]), "reference point > (1, 1)");
+  if (auto v = reference_violation(reference); !v.ok()) return v;
   if (threads < 0) return broken("threads", threads, "threads >= 0");
-  return std::nullopt;
-}
-
-std::string BayesOptions::validate() const {
-  const auto v = violation();
-  return v ? v->rule : "";
+  if (seed > core::kMaxSeed) return broken("seed", static_cast<double>(seed), core::in_range_rule(0, static_cast<double>(core::kMaxSeed)));
+  return {};
 }
 
 int bayes_initial_count(const BayesOptions& options, std::size_t variables) {
@@ -296,10 +283,10 @@ struct BayesOptimiser::Models {
 BayesOptimiser::BayesOptimiser(const Problem& problem, std::array<std::size_t, 2> objectives,
                                BayesOptions options)
     : problem_(problem), objectives_(objectives), options_(std::move(options)) {
-  if (auto rule = problem_.validate(); !rule.empty())
-    throw std::invalid_argument("invalid problem: " + rule);
-  if (auto rule = options_.validate(); !rule.empty())
-    throw std::invalid_argument("invalid options: " + rule);
+  if (const core::Violation v = problem_.validate(); !v.ok())
+    throw std::invalid_argument("invalid problem: " + v.text());
+  if (const core::Violation v = options_.validate(); !v.ok())
+    throw std::invalid_argument("invalid options: " + v.text());
   if (objectives_[0] >= problem_.objective_count || objectives_[1] >= problem_.objective_count ||
       objectives_[0] == objectives_[1])
     throw std::invalid_argument("two distinct objective indices below the objective count");
@@ -715,12 +702,12 @@ ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> obj,
                          const ParetoProgressFn& progress) {
   ParetoResult result;
   result.reference = options.reference;
-  if (auto rule = problem.validate(); !rule.empty()) {
-    result.message = "invalid problem: " + rule;
+  if (const core::Violation v = problem.validate(); !v.ok()) {
+    result.message = "invalid problem: " + v.text();
     return result;
   }
-  if (auto rule = options.validate(); !rule.empty()) {
-    result.message = "invalid options: " + rule;
+  if (const core::Violation v = options.validate(); !v.ok()) {
+    result.message = "invalid options: " + v.text();
     return result;
   }
   if (obj[0] >= problem.objective_count || obj[1] >= problem.objective_count || obj[0] == obj[1]) {

@@ -48,14 +48,7 @@ std::optional<Acquisition> acquisition_from_name(std::string_view name);
 /// The name acquisition_from_name reads.
 const char* to_string(Acquisition acquisition);
 
-/// One broken option rule: the option's name (as in a study table), its value and the rule.
-struct OptionViolation {
-  std::string key;
-  std::string value;
-  std::string rule;
-};
-
-/// Settings of the method; every default is usable as is. Keys of violation() are the member names.
+/// Settings of the method; every default is usable as is.
 struct BayesOptions {
   /// Latin-hypercube points evaluated first (they count towards the budget). -1: 2 (variables + 1).
   int initial_samples = -1;
@@ -98,10 +91,8 @@ struct BayesOptions {
   int threads = 0;
   /// Seed of the initial design, the candidate pools, the hyperparameter starts and the weights.
   std::uint64_t seed = 1;
-  /// The first rule broken, if any (keys: the member names above).
-  std::optional<OptionViolation> violation() const;
-  /// Empty if valid, else the first rule broken in words ("batch_size >= 1", as ParetoOptions).
-  std::string validate() const;
+  /// The first rule broken, if any (the one owner of these ranges; keys: the member names above).
+  core::Violation validate() const;
 };
 
 /// Number of initial samples `options` asks for on a problem of `variables` variables.

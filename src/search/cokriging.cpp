@@ -17,11 +17,12 @@ CoKrigingOptions::CoKrigingOptions() {
   delta.signal_max = 1e3;
 }
 
-std::string CoKrigingOptions::validate() const {
-  if (auto rule = low.validate(); !rule.empty()) return "low: " + rule;
-  if (auto rule = delta.validate(); !rule.empty()) return "delta: " + rule;
-  if (!(rho_bound > 0 && std::isfinite(rho_bound))) return "rho_bound > 0";
-  return "";
+core::Violation CoKrigingOptions::validate() const {
+  if (auto v = low.validate(); !v.ok()) return v.nested("low");
+  if (auto v = delta.validate(); !v.ok()) return v.nested("delta");
+  if (!(rho_bound > 0 && std::isfinite(rho_bound)))
+    return core::broken("rho_bound", rho_bound, "must be a finite number > 0");
+  return {};
 }
 
 CoKriging::CoKriging(std::vector<double> lower, std::vector<double> upper)
@@ -72,8 +73,8 @@ double profile_objective(unsigned n, const double* p, double* grad, void* data) 
 void CoKriging::fit(const Eigen::MatrixXd& x_lo, const Eigen::VectorXd& y_lo,
                     const Eigen::MatrixXd& x_hi, const Eigen::VectorXd& y_hi,
                     const CoKrigingOptions& options) {
-  if (auto rule = options.validate(); !rule.empty())
-    throw std::invalid_argument("CoKrigingOptions: " + rule);
+  if (const core::Violation v = options.validate(); !v.ok())
+    throw std::invalid_argument("CoKrigingOptions: " + v.text());
   const std::size_t d = dimension();
   const Eigen::Index n = x_hi.rows();
   if (static_cast<std::size_t>(x_hi.cols()) != d || y_hi.size() != n || n < 2)

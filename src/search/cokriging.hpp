@@ -40,8 +40,8 @@ struct CoKrigingOptions {
   /// hyperparameters.
   GpFitOptions delta;
   double rho_bound = 10;   ///< |rho| <= rho_bound * sd(y_hi) / sd(mu_lo(x_hi)) (scale-free bound)
-  /// Empty if valid, else the first rule broken.
-  std::string validate() const;
+  /// The first rule broken, if any (keys: the member names, "low.starts").
+  core::Violation validate() const;
 };
 
 /// The two-fidelity model described above.

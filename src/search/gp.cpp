@@ -99,16 +99,17 @@ GpHyperparameters GpHyperparameters::from_log(std::span<const double> t) {
   return h;
 }
 
-std::string GpFitOptions::validate() const {
-  if (starts < 1) return "starts >= 1";
-  if (max_evaluations < 1) return "max_evaluations >= 1";
+core::Violation GpFitOptions::validate() const {
+  using core::broken;
+  if (starts < 1) return broken("starts", starts, "must be >= 1");
+  if (max_evaluations < 1) return broken("max_evaluations", max_evaluations, "must be >= 1");
   if (!(length_min > 0 && length_min < length_max && std::isfinite(length_max)))
-    return "0 < length_min < length_max < inf";
+    return broken("length_min", length_min, "0 < length_min < length_max < inf");
   if (!(signal_min > 0 && signal_min < signal_max && std::isfinite(signal_max)))
-    return "0 < signal_min < signal_max < inf";
+    return broken("signal_min", signal_min, "0 < signal_min < signal_max < inf");
   if (!(noise_floor > 0 && noise_floor < noise_max && std::isfinite(noise_max)))
-    return "0 < noise_floor < noise_max < inf";
-  return "";
+    return broken("noise_floor", noise_floor, "0 < noise_floor < noise_max < inf");
+  return {};
 }
 
 OutputScaling standardising(const Eigen::VectorXd& y) {
@@ -286,8 +287,8 @@ double fit_objective(unsigned n, const double* x, double* grad, void* data) {
 
 void GaussianProcess::fit(const Eigen::MatrixXd& x, const Eigen::VectorXd& y,
                           const GpFitOptions& options, const GpHyperparameters* warm) {
-  if (auto rule = options.validate(); !rule.empty())
-    throw std::invalid_argument("GpFitOptions: " + rule);
+  if (const core::Violation v = options.validate(); !v.ok())
+    throw std::invalid_argument("GpFitOptions: " + v.text());
   const std::size_t d = lower_.size();
   const unsigned m = static_cast<unsigned>(d + 2);
   std::vector<double> lb(m), ub(m);

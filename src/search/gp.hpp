@@ -17,6 +17,8 @@
 
 #include <Eigen/Dense>
 
+#include "core/violation.hpp"
+
 namespace fgs::search {
 
 /// Posterior of a surrogate at one point: mean and variance of the latent (noise-free) function, in
@@ -64,8 +66,8 @@ struct GpFitOptions {
   double signal_max = 50;
   double noise_floor = 1e-6;   ///< lower bound of the noise variance (standardised units)
   double noise_max = 1;
-  /// Empty if valid, else the first rule broken.
-  std::string validate() const;
+  /// The first rule broken, if any (keys: the member names).
+  core::Violation validate() const;
 };
 
 /// Output transform y_standardised = (y - shift) / scale.

@@ -271,14 +271,20 @@ bool handles_constraints(Algorithm a) {
          a == Algorithm::kAuglag;
 }
 
-std::string SearchOptions::validate() const {
-  if (max_evaluations < 1) return "max_evaluations >= 1";
-  if (!(xtol_rel >= 0) || !(ftol_rel >= 0)) return "tolerances >= 0";
-  if (!(constraint_tol >= 0)) return "constraint_tol >= 0";
-  if (!(initial_step > 0 && initial_step <= 1)) return "initial_step in (0, 1]";
-  if (restarts < 0) return "restarts >= 0";
-  if (!is_local(local)) return "local algorithm is one of cobyla, bobyqa, neldermead";
-  return "";
+core::Violation SearchOptions::validate() const {
+  using core::broken;
+  using core::in_range_rule;
+  if (max_evaluations < 1 || max_evaluations > 1000000)
+    return broken("max_evaluations", max_evaluations, in_range_rule(1, 1000000));
+  if (!(xtol_rel >= 0 && xtol_rel <= 1)) return broken("xtol_rel", xtol_rel, in_range_rule(0, 1));
+  if (!(ftol_rel >= 0 && ftol_rel <= 1)) return broken("ftol_rel", ftol_rel, in_range_rule(0, 1));
+  if (!(constraint_tol >= 0)) return broken("constraint_tol", constraint_tol, "must be >= 0");
+  if (!(initial_step > 0 && initial_step <= 1))
+    return broken("initial_step", initial_step, in_range_rule(0, 1, true));
+  if (restarts < 0 || restarts > 100) return broken("restarts", restarts, in_range_rule(0, 100));
+  if (!is_local(local)) return {"local", to_string(local), "must be one of cobyla, bobyqa, neldermead"};
+  if (seed > core::kMaxSeed) return broken("seed", static_cast<double>(seed), in_range_rule(0, static_cast<double>(core::kMaxSeed)));
+  return {};
 }
 
 bool extra_feasible(const Scalarisation& scalar, const Record& record, double tol) {
@@ -296,12 +302,12 @@ SearchResult minimise_scalar(Evaluator& evaluator, const Scalarisation& scalar,
                              KnownPoints* known) {
   SearchResult result;
   const Problem& problem = evaluator.problem();
-  if (std::string rule = problem.validate(); !rule.empty()) {
-    result.message = "invalid problem: " + rule;
+  if (const core::Violation v = problem.validate(); !v.ok()) {
+    result.message = "invalid problem: " + v.text();
     return result;
   }
-  if (std::string rule = options.validate(); !rule.empty()) {
-    result.message = "invalid options: " + rule;
+  if (const core::Violation v = options.validate(); !v.ok()) {
+    result.message = "invalid options: " + v.text();
     return result;
   }
   const unsigned n = static_cast<unsigned>(problem.variables.size());

@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/rng.hpp"
+#include "core/violation.hpp"
 #include "search/evaluator.hpp"
 
 namespace fgs::search {
@@ -42,9 +44,9 @@ struct SearchOptions {
   double initial_step = 0.1;             ///< local algorithms' first step, fraction of each range
   int restarts = 1;                      ///< local algorithms: restart from the best point (fresh
                                          ///< initial step) while that still improves it
-  std::uint64_t seed = 1;                ///< NLopt's random seed (CRS2, ISRES, MLSL)
-  /// Empty if valid, else the first rule broken.
-  std::string validate() const;
+  std::uint64_t seed = 1;                ///< NLopt's random seed (CRS2, ISRES, MLSL), <= core::kMaxSeed
+  /// The first rule broken, if any (the one owner of these ranges; keys: the member names).
+  core::Violation validate() const;
 };
 
 /// Value assigned to objective and constraints of a failed evaluation, so the optimiser moves away.

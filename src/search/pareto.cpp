@@ -71,17 +71,32 @@ const char* to_string(Scalarisation2 method) {
   return "?";
 }
 
-std::string ParetoOptions::validate() const {
-  if (subproblems < 1) return "subproblems >= 1";
-  if (chains < 1) return "chains >= 1";
-  if (!(augmentation >= 0 && augmentation < 1)) return "augmentation in [0, 1)";
-  if (!(anchor_tolerance >= 0)) return "anchor_tolerance >= 0";
-  if (!(reference[0] > 1 && reference[1] > 1)) return "reference point > (1, 1)";
-  if (threads < 0) return "threads >= 0";
-  if (initial_samples < -1 || initial_samples > 100000) return "initial_samples in [-1, 100000]";
-  if (auto rule = anchor_search.validate(); !rule.empty()) return "anchor search: " + rule;
-  if (auto rule = sweep_search.validate(); !rule.empty()) return "sweep search: " + rule;
-  return "";
+core::Violation ParetoOptions::validate() const {
+  using core::broken;
+  using core::in_range_rule;
+  if (subproblems < 1 || subproblems > 1000)
+    return broken("subproblems", subproblems, in_range_rule(1, 1000));
+  if (chains < 1 || chains > 1000) return broken("chains", chains, in_range_rule(1, 1000));
+  // rho weighs the other objective against the scalarised one; above 0.5 it dominates it.
+  if (!(augmentation >= 0 && augmentation <= 0.5))
+    return broken("augmentation", augmentation, in_range_rule(0, 0.5));
+  if (!(anchor_tolerance >= 0 && anchor_tolerance <= 1))
+    return broken("anchor_tolerance", anchor_tolerance, in_range_rule(0, 1));
+  if (auto v = reference_violation(reference); !v.ok()) return v;
+  if (threads < 0) return broken("threads", threads, "must be >= 0");
+  if (initial_samples < -1 || initial_samples > 10000)
+    return broken("initial_samples", initial_samples, in_range_rule(-1, 10000) + " (-1: automatic)");
+  if (seed > core::kMaxSeed) return broken("seed", static_cast<double>(seed), in_range_rule(0, static_cast<double>(core::kMaxSeed)));
+  if (auto v = anchor_search.validate(); !v.ok()) return v.nested("anchor_search");
+  if (auto v = sweep_search.validate(); !v.ok()) return v.nested("sweep_search");
+  return {};
+}
+
+core::Violation reference_violation(Point2 reference) {
+  for (int i = 0; i < 2; ++i)
+    if (!(reference[i] > 1 && reference[i] <= 100))
+      return core::broken("reference[" + std::to_string(i) + "]", reference[i], core::in_range_rule(1, 100, true));
+  return {};
 }
 
 int initial_sample_count(const ParetoOptions& options, std::size_t variables) {
@@ -251,12 +266,12 @@ ParetoResult pareto_front(const Problem& problem, std::array<std::size_t, 2> obj
                           const ParetoProgressFn& progress) {
   ParetoResult result;
   result.reference = options.reference;
-  if (auto rule = problem.validate(); !rule.empty()) {
-    result.message = "invalid problem: " + rule;
+  if (const core::Violation v = problem.validate(); !v.ok()) {
+    result.message = "invalid problem: " + v.text();
     return result;
   }
-  if (auto rule = options.validate(); !rule.empty()) {
-    result.message = "invalid options: " + rule;
+  if (const core::Violation v = options.validate(); !v.ok()) {
+    result.message = "invalid options: " + v.text();
     return result;
   }
   if (obj[0] >= problem.objective_count || obj[1] >= problem.objective_count || obj[0] == obj[1]) {

@@ -61,8 +61,14 @@ struct ParetoOptions {
   /// start at the box centre).
   int initial_samples = -1;
   std::uint64_t seed = 1;          ///< seed of the initial design (deterministic for a seed)
-  std::string validate() const;
+  /// The first rule broken, if any (the one owner of these ranges; keys: the member names, the
+  /// nested searches' as "anchor_search.max_evaluations").
+  core::Violation validate() const;
 };
+
+/// The rule of a hypervolume reference point in normalised objectives: each coordinate in (1, 100]
+/// (beyond the nadir, so the anchors count; not so far that the front's shape stops mattering).
+core::Violation reference_violation(Point2 reference);
 
 /// Number of initial samples `options` asks for on a problem of `variables` variables.
 int initial_sample_count(const ParetoOptions& options, std::size_t variables);

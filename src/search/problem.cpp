@@ -6,15 +6,19 @@
 
 namespace fgs::search {
 
-std::string Problem::validate() const {
-  if (variables.empty()) return "at least one variable";
+core::Violation Problem::validate() const {
+  if (variables.empty()) return {"variables", "[]", "at least one variable"};
   for (const auto& v : variables) {
-    if (!std::isfinite(v.lower) || !std::isfinite(v.upper)) return "variable '" + v.name + "': finite bounds";
-    if (!(v.lower < v.upper)) return "variable '" + v.name + "': lower < upper";
+    if (!std::isfinite(v.lower) || !std::isfinite(v.upper))
+      return {"variables." + v.name, core::format_number(v.lower) + ".." + core::format_number(v.upper),
+              "finite bounds"};
+    if (!(v.lower < v.upper))
+      return {"variables." + v.name, core::format_number(v.lower) + ".." + core::format_number(v.upper),
+              "lower < upper"};
   }
-  if (objective_count < 1) return "at least one objective";
-  if (!evaluate) return "an evaluation function";
-  return "";
+  if (objective_count < 1) return {"objective_count", "0", "at least one objective"};
+  if (!evaluate) return {"evaluate", "<empty>", "an evaluation function"};
+  return {};
 }
 
 std::string default_key(std::span<const double> x) {

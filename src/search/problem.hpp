@@ -6,6 +6,7 @@
 #include <span>
 #include <string>
 #include <vector>
+#include "core/violation.hpp"
 
 namespace fgs::search {
 
@@ -42,8 +43,8 @@ struct Problem {
   /// all, e.g. that a design's porosity closure has a solution. The Bayesian search proposes only
   /// points that pass it (its initial design excepted); empty: every point of the box.
   std::function<bool(std::span<const double> x)> admissible;
-  /// Empty if valid, else the first rule broken (bounds finite and ordered, evaluate set, ...).
-  std::string validate() const;
+  /// The first rule broken, if any (bounds finite and ordered, evaluate set, ...).
+  core::Violation validate() const;
 };
 
 /// Key made of the hexadecimal floating-point text of every component ("0x1.8p+0,0x0p+0").

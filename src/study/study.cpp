@@ -91,8 +91,7 @@ search::SearchOptions default_search_options() {
   return o;
 }
 
-search::ParetoOptions default_pareto_options(std::size_t variables,
-                                             const search::SearchOptions& search) {
+search::ParetoOptions default_pareto_options(const search::SearchOptions& search) {
   search::ParetoOptions p;
   p.subproblems = 6;
   p.chains = 2;
@@ -100,7 +99,6 @@ search::ParetoOptions default_pareto_options(std::size_t variables,
   p.anchor_search = p.sweep_search = search;
   p.anchor_search.max_evaluations = 20;
   p.sweep_search.max_evaluations = 10;
-  p.initial_samples = 2 * static_cast<int>(variables) + 1;
   p.seed = search.seed;
   return p;
 }

@@ -41,15 +41,14 @@ struct Reference {
   geometry::Design design;
 };
 
-/// Search settings of a study that does not set them. A coupled evaluation costs seconds to minutes,
-/// so a study's budget is 60 evaluations and its tolerances coarser than search::SearchOptions'
-/// generic defaults (max_evaluations 60, xtol_rel 1e-3, initial_step 0.2).
+/// Search settings of a study that does not set them (the one place of the study defaults). A coupled
+/// evaluation costs seconds to minutes, so a study's budget is smaller and its tolerances coarser
+/// than search::SearchOptions' generic defaults.
 search::SearchOptions default_search_options();
-/// Pareto settings of a study that does not set them: 6 sub-problems in 2 chains, anchors of 20
-/// evaluations, sub-problems of 10 (otherwise the study's `search` settings), anchor tolerance 1e-3,
-/// a Latin-hypercube start of 2 * variables + 1 points seeded by search.seed.
-search::ParetoOptions default_pareto_options(std::size_t variables,
-                                             const search::SearchOptions& search);
+/// Pareto settings of a study that does not set them: fewer sub-problems, chains and evaluations than
+/// search::ParetoOptions' generic defaults, otherwise the study's `search` settings; the
+/// Latin-hypercube start is ParetoOptions' automatic size, seeded by search.seed.
+search::ParetoOptions default_pareto_options(const search::SearchOptions& search);
 
 /// How a Pareto study searches: a sweep of scalarised sub-problems (search::pareto_front, the
 /// [pareto] method epsilon | tchebycheff | weighted_sum) or Bayesian optimisation with Gaussian-process
@@ -73,7 +72,7 @@ struct Study {
   std::optional<Fidelity> final_fidelity;  ///< the front (or best design) re-evaluated there
   search::SearchOptions search = default_search_options();
   FrontMethod front_method = FrontMethod::kSweep;
-  search::ParetoOptions pareto = default_pareto_options(0, default_search_options());
+  search::ParetoOptions pareto = default_pareto_options(default_search_options());
   /// Settings of the "bayes" method (search::BayesOptions' defaults; seed and reference point come
   /// from [search] seed and [pareto] reference).
   search::BayesOptions bayes;

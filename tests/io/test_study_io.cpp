@@ -58,7 +58,7 @@ TEST(StudyIo, ProvidedStudiesLoad) {
   EXPECT_EQ(combined.references.size(), 6u);
   EXPECT_EQ(combined.pareto.method, search::Scalarisation2::kEpsilonConstraint);
   EXPECT_DOUBLE_EQ(combined.base.closure.target_porosity, 0.45);
-  EXPECT_EQ(combined.pareto.initial_samples, 7);  // default 2 * variables + 1
+  EXPECT_EQ(search::initial_sample_count(combined.pareto, combined.variables.size()), 7);  // 2 * variables + 1
   EXPECT_EQ(combined.pareto.seed, combined.search.seed);
 }
 
@@ -66,7 +66,11 @@ TEST(StudyIo, InitialSamplesKeyIsStrict) {
   const auto with = [](const std::string& line) { return axial_with("[pareto]", "[pareto]\n" + line); };
   EXPECT_EQ(io::parse_study(with("initial_samples = 4"), "s.toml", kStudies).pareto.initial_samples, 4);
   EXPECT_EQ(io::parse_study(with("initial_samples = 0"), "s.toml", kStudies).pareto.initial_samples, 0);
-  EXPECT_NE(error_of(with("initial_samples = -1")).find("initial_samples"), std::string::npos);
+  // -1 is ParetoOptions' "automatic" (2 * variables + 1), the same as leaving the key out.
+  const study::Study automatic = io::parse_study(with("initial_samples = -1"), "s.toml", kStudies);
+  EXPECT_EQ(search::initial_sample_count(automatic.pareto, automatic.variables.size()),
+            2 * static_cast<int>(automatic.variables.size()) + 1);
+  EXPECT_NE(error_of(with("initial_samples = -2")).find("initial_samples"), std::string::npos);
   EXPECT_NE(error_of(with("initial_samples = 20000")).find("initial_samples"), std::string::npos);
   EXPECT_NE(error_of(with("initial_samples = 2.5")).find("initial_samples"), std::string::npos);
 }

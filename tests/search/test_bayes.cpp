@@ -63,8 +63,7 @@ void expect_same_history(const ParetoResult& a, const ParetoResult& b, const cha
 }  // namespace
 
 TEST(BayesOptions, DefaultsAreValidAndBrokenRulesNameTheirKey) {
-  EXPECT_EQ(BayesOptions{}.validate(), "");
-  EXPECT_FALSE(BayesOptions{}.violation());
+  EXPECT_TRUE(BayesOptions{}.validate().ok());
   struct Case {
     void (*breaks)(BayesOptions&);
     const char* key;
@@ -76,15 +75,15 @@ TEST(BayesOptions, DefaultsAreValidAndBrokenRulesNameTheirKey) {
                         Case{[](BayesOptions& o) { o.restarts = 0; }, "restarts"},
                         Case{[](BayesOptions& o) { o.candidates = -1; }, "candidates"},
                         Case{[](BayesOptions& o) { o.gp_starts = 0; }, "gp_starts"},
-                        Case{[](BayesOptions& o) { o.reference = {1.0, 2.0}; }, "reference"},
+                        Case{[](BayesOptions& o) { o.reference = {1.0, 2.0}; }, "reference[0]"},
                         Case{[](BayesOptions& o) { o.parego_rho = 1; }, "parego_rho"}}) {
     BayesOptions o;
     c.breaks(o);
-    const auto v = o.violation();
-    ASSERT_TRUE(v) << c.key;
-    EXPECT_EQ(v->key, c.key);
-    EXPECT_FALSE(v->value.empty());
-    EXPECT_EQ(o.validate(), v->rule);
+    const fgs::core::Violation v = o.validate();
+    ASSERT_FALSE(v.ok()) << c.key;
+    EXPECT_EQ(v.key, c.key);
+    EXPECT_FALSE(v.value.empty());
+    EXPECT_FALSE(v.rule.empty());
   }
   EXPECT_EQ(acquisition_from_name("ehvi"), Acquisition::kEhvi);
   EXPECT_EQ(acquisition_from_name("parego"), Acquisition::kParego);

@@ -248,10 +248,10 @@ TEST(GaussianProcess, DuplicatePointsAreFactorisedWithJitter) {
 
 TEST(GaussianProcess, FitOptionsValidate) {
   GpFitOptions o;
-  EXPECT_EQ(o.validate(), "");
+  EXPECT_TRUE(o.validate().ok());
   o.noise_floor = 0;
-  EXPECT_NE(o.validate(), "");
+  EXPECT_EQ(o.validate().key, "noise_floor");
   o = GpFitOptions{};
   o.length_max = o.length_min;
-  EXPECT_NE(o.validate(), "");
+  EXPECT_EQ(o.validate().key, "length_min");
 }

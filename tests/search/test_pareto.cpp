@@ -239,3 +239,37 @@ TEST(Pareto, InvalidObjectivesReported) {
   EXPECT_EQ(r.status, SolveStatus::kInfeasible);
   EXPECT_FALSE(r.message.empty());
 }
+
+// The options own their ranges: every broken rule names the member (nested ones dotted).
+TEST(Pareto, OptionsNameTheKeyOfTheFirstBrokenRule) {
+  EXPECT_TRUE(SearchOptions{}.validate().ok());
+  EXPECT_TRUE(ParetoOptions{}.validate().ok());
+  struct Case {
+    void (*breaks)(ParetoOptions&);
+    const char* key;
+  };
+  for (const Case& c : {
+           Case{[](ParetoOptions& o) { o.subproblems = 1001; }, "subproblems"},
+           Case{[](ParetoOptions& o) { o.chains = 0; }, "chains"},
+           Case{[](ParetoOptions& o) { o.augmentation = 0.6; }, "augmentation"},
+           Case{[](ParetoOptions& o) { o.anchor_tolerance = -1; }, "anchor_tolerance"},
+           Case{[](ParetoOptions& o) { o.reference = {1.1, 1.0}; }, "reference[1]"},
+           Case{[](ParetoOptions& o) { o.initial_samples = -2; }, "initial_samples"},
+           Case{[](ParetoOptions& o) { o.anchor_search.max_evaluations = 0; }, "anchor_search.max_evaluations"},
+           Case{[](ParetoOptions& o) { o.sweep_search.initial_step = 0; }, "sweep_search.initial_step"},
+           Case{[](ParetoOptions& o) { o.sweep_search.restarts = 101; }, "sweep_search.restarts"},
+           Case{[](ParetoOptions& o) { o.sweep_search.local = Algorithm::kDirect; }, "sweep_search.local"},
+           Case{[](ParetoOptions& o) { o.sweep_search.seed = fgs::core::kMaxSeed + 1; }, "sweep_search.seed"},
+       }) {
+    ParetoOptions o;
+    c.breaks(o);
+    const fgs::core::Violation v = o.validate();
+    EXPECT_EQ(v.key, c.key);
+    EXPECT_FALSE(v.value.empty()) << c.key;
+    EXPECT_FALSE(v.rule.empty()) << c.key;
+    // The drivers refuse such options with the rule instead of running.
+    const ParetoResult r = pareto_front(two_objective(false), {0, 1}, o);
+    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << c.key;
+    EXPECT_NE(r.message.find(c.key), std::string::npos) << r.message;
+  }
+}
