@@ -198,6 +198,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
           else bar.note(line + tag);
         },
         hooks));
+    if (runs.back().status != core::SolveStatus::kConverged)
+      throw std::runtime_error(common.input + ": replicate " + std::to_string(r) + ": " + runs.back().failure);
   }
   bar.finish();
   progress(common, "evaluate " + design.name + ": done", true);

@@ -216,16 +216,29 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   ev.porosity_voxel = c.voxel_porosity;
   const auto t_start = Clock::now();
 
+  auto failed = [&](const std::string& why) {
+    run.status = core::SolveStatus::kNotConverged;
+    run.failure = why;
+    run.evaluation.feasible = false;
+    run.evaluation.infeasible_reason = why;
+    run.evaluation.wall_time_s = since(t_start);
+    return run;
+  };
   // Day 0: the scaffold's stress in granulation tissue (elastic, as the paper's stress results).
   auto t0 = Clock::now();
   const auto props0 = day0_properties(model, k);
   const StressAnalysis day0 = analyse_stress(model, props0, k, opt.elastic);
+  if (day0.solution.status != core::SolveStatus::kConverged) return failed("day-0 stress solve did not converge");
   // The reported stress on its own, finer mesh when asked (the day loop keeps the FE grid's).
-  const auto stress = stress_element.sites == k
-                          ? day0.report
-                          : analyse_stress(model, day0_properties(model, stress_element.sites),
-                                           stress_element.sites, opt.elastic)
-                                .report;
+  defect::StressReport stress = day0.report;
+  if (stress_element.sites != k) {
+    const StressAnalysis fine =
+        analyse_stress(model, day0_properties(model, stress_element.sites), stress_element.sites, opt.elastic);
+    if (fine.solution.status != core::SolveStatus::kConverged)
+      return failed("day-0 stress solve on the " + core::format_number(fid.stress_mm()) +
+                    " mm mesh did not converge");
+    stress = fine.report;
+  }
   ev.peak_von_mises_MPa = stress.max_MPa;
   ev.p99_von_mises_MPa = stress.p99_MPa;
   ev.p999_von_mises_MPa = stress.p999_MPa;
@@ -323,8 +336,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
         if (opt.on_poroelastic_problem) opt.on_poroelastic_problem(day, problem);
         fem::PoroelasticSolution sol = poro.solve(problem);
         if (sol.status != core::SolveStatus::kConverged)
-          throw std::runtime_error("poroelastic solve did not converge on day " + std::to_string(day) +
-                                   " (relative residual " + std::to_string(sol.relative_residual) + ")");
+          return failed("poroelastic solve did not converge on day " + std::to_string(day) +
+                        " (relative residual " + core::format_number(sol.relative_residual) + ")");
         gamma = sol.octahedral_shear_strain;
         velocity = sol.fluid_velocity_mm_per_s;
         displacement = sol.displacement_mm;
@@ -335,7 +348,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
         const auto sol = fem::ElasticSolver(solid, opt.elastic)
                              .solve(have_last ? &last.displacement_mm : &day0.solution.displacement_mm);
         if (sol.status != core::SolveStatus::kConverged)
-          throw std::runtime_error("elastic stimulus solve did not converge on day " + std::to_string(day));
+          return failed("elastic stimulus solve did not converge on day " + std::to_string(day));
         gamma = fem::element_fields(solid, sol.displacement_mm, opt.poro.strain).octahedral_shear_strain;
         velocity.assign(gamma.size(), 0.0f);
         displacement = sol.displacement_mm;

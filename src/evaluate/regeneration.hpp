@@ -65,6 +65,11 @@ struct DayRecord {
 };
 
 struct RegenerationRun {
+  /// kConverged: every FE solve converged and the run reached the horizon. kNotConverged: the day
+  /// loop stopped at a solve that did not converge (an expected failure of some designs, not an
+  /// exception): `failure` says which, `days` ends the day before, evaluation.feasible is false.
+  core::SolveStatus status = core::SolveStatus::kConverged;
+  std::string failure;
   Evaluation evaluation;
   std::vector<DayRecord> days;              ///< day 0..horizon
   std::vector<TissueSnapshot> snapshots;

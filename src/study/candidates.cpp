@@ -31,15 +31,9 @@ DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec) {
     evaluate::RegenerationOptions ro;
     ro.fidelity = fidelity;
     ro.elastic.threads = 1;  // candidates run concurrently; each solve on one thread
-    try {
-      return evaluate::run_regeneration(c, ro).evaluation;
-    } catch (const std::exception& error) {
-      // A solver that fails on one candidate makes that candidate infeasible (recorded with the
-      // reason, and cached like any other outcome); the search goes on.
-      e.feasible = false;
-      e.infeasible_reason = std::string("evaluation failed: ") + error.what();
-      return e;
-    }
+    // A solve that does not converge on one candidate makes that candidate infeasible (the run's
+    // status, recorded with the reason and cached like any other outcome); the search goes on.
+    return evaluate::run_regeneration(c, ro).evaluation;
   };
 }
 

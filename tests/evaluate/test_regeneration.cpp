@@ -127,6 +127,26 @@ TEST(Regeneration, SameSeedSameNumbersOtherSeedOtherCells) {
   EXPECT_NE(a.snapshots[1].codes, other.snapshots[1].codes);
 }
 
+// A solve that does not converge is an expected failure of some designs: the day loop stops there
+// and says so in its status (the search records the design as infeasible), it does not throw.
+TEST(Regeneration, ASolveThatDoesNotConvergeEndsTheRunWithAStatus) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  auto o = tiny_options(1);
+  o.poro.max_iterations = 1;  // MINRES cannot reach the tolerance in one iteration
+  const auto run = evaluate::run_regeneration(c, o);
+  EXPECT_EQ(run.status, core::SolveStatus::kNotConverged);
+  EXPECT_NE(run.failure.find("poroelastic solve did not converge on day 3"), std::string::npos) << run.failure;
+  EXPECT_FALSE(run.evaluation.feasible);
+  EXPECT_EQ(run.evaluation.infeasible_reason, run.failure);
+  ASSERT_EQ(run.days.size(), 3u);  // days 0-2: the run stopped at the first FE update
+  EXPECT_EQ(run.fe_solves, 0);
+  const auto fine = evaluate::run_regeneration(c, tiny_options(1));
+  EXPECT_EQ(fine.status, core::SolveStatus::kConverged);
+  EXPECT_TRUE(fine.failure.empty());
+  for (int d = 0; d < 3; ++d) EXPECT_EQ(run.days[d].cells, fine.days[d].cells) << d;
+}
+
 TEST(Regeneration, OptionsAreValidatedByName) {
   auto o = tiny_options(1);
   o.moving_average_days = 0;
