@@ -42,6 +42,11 @@ const Fault* configured() {
 std::atomic<long> g_passes{0};
 }  // namespace
 
+bool fault_armed(const char* point) {
+  const Fault* f = configured();
+  return f && f->point == point;
+}
+
 bool fault_point(const char* point) {
   const Fault* f = configured();
   if (!f || f->point != point) return false;

@@ -8,11 +8,14 @@
 /// the default) or report "No space left on device" to the writer at that point (enospc). Points:
 /// checkpoint.saved (evaluate, after a checkpoint is on disk), file.partial (write_file_atomic, half
 /// of the bytes written), run.write (every file a run folder writes), run.staged (commit, every file
-/// staged), run.swapped (commit, the new folder in place, the old one not yet removed).
+/// staged), run.swapped (commit, the new folder in place, the old one not yet removed), journal.torn
+/// (a study journal record half written), journal.stored (a study journal record written whole).
 namespace fgs::core {
 
 /// Pass through `point`: kills the process if FGS_FAULT says so; returns true if the caller must
 /// fail as if the disk were full.
 bool fault_point(const char* point);
+/// True if FGS_FAULT names `point` (for writers that must split a write to reach it).
+bool fault_armed(const char* point);
 
 }  // namespace fgs::core

@@ -1,8 +1,12 @@
 #include "search/cache.hpp"
 
+#include "core/fault.hpp"
+
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 namespace fgs::search {
@@ -148,7 +152,7 @@ std::optional<std::pair<std::string, Outcome>> parse_cache_line(const std::strin
 }
 
 FileCache::FileCache(std::filesystem::path path) : path_(std::move(path)) {
-  bool ends_in_newline = true;
+  std::optional<std::size_t> whole_bytes;  // set when the file ends in a torn record
   {
     std::ifstream in(path_, std::ios::binary);
     if (in) {
@@ -160,7 +164,7 @@ FileCache::FileCache(std::filesystem::path path) : path_(std::move(path)) {
         const std::size_t end = text.find('\n', start);
         if (end == std::string::npos) {  // partial last record: an interrupted write
           ++discarded_;
-          ends_in_newline = false;
+          whole_bytes = start;
           break;
         }
         if (auto parsed = parse_cache_line(text.substr(start, end - start))) {
@@ -177,9 +181,16 @@ FileCache::FileCache(std::filesystem::path path) : path_(std::move(path)) {
     std::error_code ec;
     std::filesystem::create_directories(path_.parent_path(), ec);
   }
+  // Repair: cut the torn record off, so the next record starts on its own line and the journal holds
+  // whole records only (the caller holds the journal's lock).
+  if (whole_bytes) {
+    std::error_code ec;
+    std::filesystem::resize_file(path_, *whole_bytes, ec);
+    if (ec)
+      throw std::runtime_error("cannot repair the torn last record of " + path_.string() + ": " +
+                               ec.message());
+  }
   out_.open(path_, std::ios::binary | std::ios::app);
-  // Terminate a partial last line so the next record starts on its own line.
-  if (!ends_in_newline && out_) out_ << '\n' << std::flush;
 }
 
 void FileCache::store(const std::string& key, const Outcome& outcome) {
@@ -187,8 +198,16 @@ void FileCache::store(const std::string& key, const Outcome& outcome) {
   std::lock_guard lock(mutex_);
   map_[key] = outcome;
   if (out_) {
-    out_ << line;
-    out_.flush();
+    // One write a record; under the journal.torn test fault, in two halves with the fault between
+    // (a power loss mid-record: the torn line is dropped on load).
+    std::size_t done = 0;
+    if (core::fault_armed("journal.torn")) {
+      done = line.size() / 2;
+      out_.write(line.data(), static_cast<std::streamsize>(done)).flush();
+      core::fault_point("journal.torn");
+    }
+    out_.write(line.data() + done, static_cast<std::streamsize>(line.size() - done)).flush();
+    core::fault_point("journal.stored");
   }
 }
 

@@ -42,7 +42,8 @@ class MemoryCache : public EvaluationCache {
 
 /// Append-only file cache: one line per evaluation, written and flushed as soon as it is stored; a
 /// record counts only once its closing newline is on disk, so an interrupted write (a partial last
-/// line) is dropped on the next load instead of being trusted. Loading happens in the constructor.
+/// line) is never trusted: the constructor loads the whole records and cuts a torn last one off the
+/// file. One process at a time may open a cache file (the command line holds its lock).
 /// Line format (tab-separated, text escaped): `fgs-cache-1 key ok time_s nf f.. ng g.. reason`.
 class FileCache : public MemoryCache {
  public:

@@ -1,7 +1,8 @@
 // End-to-end `fgscaffold pareto` on the tiny study of tests/mpi/data (real coupled evaluator, a few
 // seconds a run): SIGINT or SIGTERM mid-study seals the journal, says how to resume and writes no run
 // folder, and the same command resumes to the front of an uninterrupted run, repeating no
-// evaluation; a second process on the same journal is refused while the first runs.
+// evaluation; so does kill -9 at fixed points of the journal and of the run folder's commit; a second
+// process on the same journal is refused while the first runs.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -120,3 +121,36 @@ TEST(StudyCli, ASecondStudyOnTheSameJournalIsRefused) {
   EXPECT_EQ(first.wait().exit_code, 0);
   EXPECT_TRUE(journal_lines(cache).second);
 }
+
+namespace {
+
+/// Kill -9 at a fault point of the journal or the run folder (FGS_FAULT, deterministic positions),
+/// then run the same command again: the front is the uninterrupted run's, every evaluation the killed
+/// run completed is kept (`kept` records, 0: not checked) and none is repeated.
+void kill_and_resume(const std::string& fault, std::size_t kept) {
+  const fs::path dir = test_dir(kSuite), run = dir / "run", cache = run.string() + ".cache";
+  fs::remove_all(run);
+  fs::remove(cache);
+  const Result killed = run_exe(pareto_args(run), dir / "stderr.txt", {{"FGS_FAULT", fault}});
+  ASSERT_EQ(killed.signal, SIGKILL) << fault << ": " << killed.exit_code << " " << killed.err;
+  EXPECT_FALSE(fs::exists(run / "pareto.csv")) << fault << ": a killed study left a run folder";
+  const auto [left, unique] = journal_lines(cache);
+  if (kept > 0) EXPECT_EQ(left, kept) << fault;
+  EXPECT_TRUE(unique) << fault;
+  const Result r = run_exe(pareto_args(run), dir / "stderr2.txt");
+  ASSERT_EQ(r.exit_code, 0) << fault << ": " << r.err;
+  const fs::path ref = reference();
+  EXPECT_EQ(read_text(run / "pareto.csv"), read_text(ref / "pareto.csv")) << fault;
+  const auto [after, still_unique] = journal_lines(cache);
+  EXPECT_TRUE(still_unique) << fault << ": a resumed study evaluated a journal record again";
+  EXPECT_EQ(after, journal_lines(ref.string() + ".cache").first) << fault;
+  EXPECT_TRUE(entries_starting(dir, ".run.").empty()) << fault << ": leftovers of the killed run";
+}
+
+}  // namespace
+
+TEST(StudyCli, KilledAfterTheFirstRecordResumes) { kill_and_resume("journal.stored@1", 1); }
+TEST(StudyCli, KilledMidStudyResumes) { kill_and_resume("journal.stored@5", 5); }
+// A record torn by the kill is dropped on load and evaluated again; the two before it are kept.
+TEST(StudyCli, KilledWritingARecordDropsOnlyThatRecord) { kill_and_resume("journal.torn@3", 2); }
+TEST(StudyCli, KilledCommittingTheRunFolderResumes) { kill_and_resume("run.staged", 0); }

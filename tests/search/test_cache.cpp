@@ -61,7 +61,7 @@ TEST(CacheLine, RejectsMalformedLines) {
   EXPECT_TRUE(parse_cache_line("fgs-cache-1\tk\t1\t0\t0\t0\t"));
 }
 
-TEST(FileCache, PersistsAndDropsAPartialLastRecord) {
+TEST(FileCache, PersistsAndCutsAPartialLastRecordOff) {
   const fs::path path = temp_file("persist.cache");
   Outcome a;
   a.objectives = {1, 2};
@@ -85,7 +85,12 @@ TEST(FileCache, PersistsAndDropsAPartialLastRecord) {
   }
   FileCache cache(path);
   EXPECT_EQ(cache.loaded(), 3u);
+  EXPECT_EQ(cache.discarded(), 0u) << "the torn record was cut off the file, not left in it";
   EXPECT_TRUE(cache.find("d"));
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);
+  EXPECT_EQ(text.find("\tc\t"), std::string::npos);
 }
 
 TEST(Resume, SecondRunEvaluatesNothing) {
