@@ -155,6 +155,15 @@ struct FieldEval {
     }
     return solid_lattice(type, ux, uy, uz, param);
   }
+  /// The axial lattice coordinate u_z of solid() at radius r and height z (same expressions).
+  double axial_phase(double r, double z) const {
+    if (d.lattice.grading == Grading::kStrut) return (z - 0.5 * H) / cell;
+    if (d.profile.family == ProfileFamily::kRadial) {
+      const double a = scale * axial_part(z) * radial_part(r) / cfrac;  // solid()'s cell size
+      return (z - 0.5 * H) / a;
+    }
+    return interp(s.phase_z, 0.0, H, std::clamp(z, 0.0, H));
+  }
 };
 
 struct GyroidTable {
@@ -288,6 +297,10 @@ LatticeExtremes extremes(const SolvedDesign& solved, int n) {
 bool solid_at(const SolvedDesign& solved, double x, double y, double z) {
   const FieldEval f(solved);
   return f.solid(x, y, z, std::hypot(x, y), f.axial_part(z));
+}
+
+double axial_phase(const SolvedDesign& solved, double r_mm, double z_mm) {
+  return FieldEval(solved).axial_phase(r_mm, z_mm);
 }
 
 core::Grid3 scaffold_grid(const SolvedDesign& solved, double h_mm) {

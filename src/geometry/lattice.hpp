@@ -50,6 +50,12 @@ LatticeExtremes extremes(const SolvedDesign& solved, int n = 201);
 /// envelope are evaluated as if the lattice extended there.
 bool solid_at(const SolvedDesign& solved, double x, double y, double z);
 
+/// The lattice's axial coordinate u_z [cells] at radius r and height z [mm, scaffold frame]: one unit
+/// per unit cell along the axis, 0 at mid-height; the horizontal struts (cubic lattices) lie at integer
+/// values, so floor(u_z) numbers the rows of pores. It depends on r only for cell-size grading of a
+/// radial profile (cells there are not planar layers).
+double axial_phase(const SolvedDesign& solved, double r_mm, double z_mm);
+
 /// The smallest grid at edge h [mm] that holds the envelope: nx = ny = ceil(D / h), nz = ceil(H / h),
 /// centred on the axis in x and y, origin z = 0.
 core::Grid3 scaffold_grid(const SolvedDesign& solved, double h_mm);

@@ -273,3 +273,39 @@ TEST(Validate, NamesTheKey) {
   d.profile.radial.values = {1.0};
   EXPECT_EQ(validate(d).key, "profile.radial.pore_mm");
 }
+
+TEST(Lattice, AxialPhaseIsTheLatticesOwnRowCoordinate) {
+  // On the line x = a/2, y = 0 of a square-strut lattice only the horizontal struts along x are met:
+  // solid exactly where u_z is within the strut half-width of an integer.
+  for (auto grading : {geometry::Grading::kStrut, geometry::Grading::kCell}) {
+    geometry::Design d;
+    d.name = "phase";
+    d.envelope.diameter_mm = 10.0;
+    d.envelope.height_mm = 6.0;
+    d.lattice.cell_mm = 2.0;
+    d.profile.family = geometry::ProfileFamily::kAxial;
+    d.profile.axial.start = 0.8;
+    d.profile.axial.end = 1.6;
+    d.lattice.grading = grading;
+    d.lattice.strut_ratio = 0.4;
+    if (grading == geometry::Grading::kCell) d.closure.variable = geometry::ClosureVariable::kStrutRatio;
+    const auto solved = geometry::prepare(d);
+    int solid = 0, checked = 0;
+    for (int n = 0; n < 600; ++n) {
+      const double z = 0.005 + n * 0.01;
+      const double u = geometry::axial_phase(solved, 0.0, z);
+      const double pore = geometry::pore_size(d, 0.0, z);
+      const double cell = grading == geometry::Grading::kStrut ? d.lattice.cell_mm : pore / (1.0 - d.lattice.strut_ratio);
+      const double half = grading == geometry::Grading::kStrut ? 0.5 * (cell - pore) / cell : 0.5 * d.lattice.strut_ratio;
+      const double f = std::abs(u - std::round(u));
+      if (std::abs(f - half) < 1e-3) continue;  // too close to a strut face to tell
+      // x = a/2 in lattice units is 0.5 for kStrut; for kCell the cell is local: x = a(z)/2.
+      const bool s = geometry::solid_at(solved, 0.5 * cell, 0.0, z);
+      EXPECT_EQ(s, f < half) << "z " << z << " u " << u;
+      solid += s;
+      ++checked;
+    }
+    EXPECT_GT(solid, 50);
+    EXPECT_GT(checked - solid, 50);
+  }
+}
