@@ -9,8 +9,9 @@ namespace fgs::evaluate {
 
 namespace {
 
-// Version 3: the cells in abm::RegenerationModel's compact state; older files are ignored (a fresh start).
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '3'};
+// Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
+// records (RegionalSeries). Older files are ignored (a fresh start).
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '4'};
 
 class Writer {
  public:
@@ -123,6 +124,9 @@ std::string encode_checkpoint(const RegenerationState& s, const std::string& key
   }
   w.pod(std::int32_t(run.fe_solves));
   w.pod(std::uint64_t(run.fe_unknowns));
+  w.vec(run.regional.bins);  // RegionBin is trivially copyable, without padding
+  w.pod(run.regional.front_threshold);
+  w.vec(run.regional.mature);
   return std::move(w.bytes());
 }
 
@@ -165,6 +169,12 @@ std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, con
     }
     run.fe_solves = r.pod<std::int32_t>();
     run.fe_unknowns = r.pod<std::uint64_t>();
+    run.regional.bins = r.vec<RegionBin>();
+    run.regional.front_threshold = r.pod<double>();
+    run.regional.mature = r.vec<std::uint64_t>();
+    for (const RegionBin& b : run.regional.bins)
+      if (b.kind < RegionKind::kEnd || b.kind > RegionKind::kRing) return std::nullopt;
+    if (run.regional.mature.size() != run.regional.bins.size() * run.days.size()) return std::nullopt;
     if (!r.at_end()) return std::nullopt;
     return s;
   } catch (const std::runtime_error&) {

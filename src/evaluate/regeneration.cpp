@@ -184,6 +184,7 @@ void RegenerationOptions::validate() const {
   if (moving_average_days < 1 || moving_average_days > 100) bad("moving_average_days", moving_average_days, "must be in [1, 100]");
   if (!(ramp_time_s > 0)) bad("ramp_time_s", ramp_time_s, "must be > 0");
   if (ramp_steps < 1 || ramp_steps > 100) bad("ramp_steps", ramp_steps, "must be in [1, 100]");
+  regional.validate();
   poro.validate();
   poro_reuse.validate();
   elastic.validate();
@@ -241,6 +242,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   // Properties of the lattice's tissue after each day: averaged in full on the loop's first day, then
   // updated on the elements the cells changed.
   TissueProperties tissue_props(model, k);
+  const RegionalLayout regional(model, axial_phase_of(c.closure.solved), opt.regional);
+  run.regional = regional.series();
   run.setup_s = since(t0);
 
   auto record = [&](int day) {
@@ -254,6 +257,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     ev.ingrowth_percent.push_back(r.ingrowth_percent);
     ev.immature_percent.push_back(r.immature_percent);
     run.days.push_back(r);
+    regional.record(cells.tissue(), run.regional);
   };
   auto keep_snapshot = [&](int day) {
     for (int d : opt.snapshot_days)
@@ -287,6 +291,13 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     have_last = r->have_last;
     if (have_last && fid.stimulus == StimulusModel::kPoroelastic) poro.set_warm_start(last);
     const double setup_s = run.setup_s;
+    const auto& rb = r->run.regional.bins;
+    bool same_bins = rb.size() == run.regional.bins.size() &&
+                     r->run.regional.mature.size() == r->run.days.size() * rb.size();
+    for (std::size_t b = 0; same_bins && b < rb.size(); ++b)
+      same_bins = rb[b].kind == run.regional.bins[b].kind && rb[b].pore_sites == run.regional.bins[b].pore_sites;
+    if (!same_bins)
+      throw std::invalid_argument("run_regeneration: the checkpoint's regional records are not this case's");
     run = r->run;
     run.setup_s += setup_s;
     run.evaluation.horizon_days = fid.horizon_days;

@@ -13,6 +13,7 @@
 #include "abm/regeneration_model.hpp"
 #include "evaluate/evaluation.hpp"
 #include "evaluate/evaluator.hpp"
+#include "evaluate/regional.hpp"
 #include "defect/materials.hpp"
 #include "evaluate/scaffold_case.hpp"
 #include "fem/elastic_solver.hpp"
@@ -27,6 +28,7 @@ struct RegenerationOptions {
   fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
   fem::PoroelasticReuse poro_reuse;   ///< what one FE update's solve carries to the next
   fem::SolverOptions elastic;         ///< day-0 stress solve and the elastic stimulus solves
+  RegionalOptions regional;           ///< bins of the regional ingrowth records (RegenerationRun::regional)
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
   int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
@@ -68,6 +70,7 @@ struct RegenerationRun {
   Evaluation evaluation;
   std::vector<DayRecord> days;              ///< day 0..horizon
   std::vector<TissueSnapshot> snapshots;
+  RegionalSeries regional;                  ///< ingrowth by region, day 0..horizon (evaluate/regional.hpp)
   double fe_s = 0, abm_s = 0, setup_s = 0;  ///< wall time split [s]
   int fe_solves = 0;
   std::size_t fe_unknowns = 0;

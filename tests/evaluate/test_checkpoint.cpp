@@ -35,6 +35,9 @@ RegenerationState sample_state() {
   s.run.days[2].pore_band_fractions[1] = 0.25;
   s.run.snapshots.push_back({0, 2, 1, {3, 4}});
   s.run.fe_solves = 4;
+  s.run.regional.bins = {{fgs::evaluate::RegionKind::kEnd, 0, 0.0, 1.0, 40}, {fgs::evaluate::RegionKind::kRing, 0, 0.0, 0.75, 40}};
+  s.run.regional.front_threshold = 0.4;
+  s.run.regional.mature = {0, 0, 1, 2, 30, 7};  // days 0..2
   return s;
 }
 }  // namespace
@@ -58,6 +61,12 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->run.days[2].pore_band_fractions[1], 0.25);
   ASSERT_EQ(back->run.snapshots.size(), 1u);
   EXPECT_EQ(back->run.snapshots[0].codes, (std::vector<std::uint8_t>{3, 4}));
+  ASSERT_EQ(back->run.regional.bins.size(), 2u);
+  EXPECT_EQ(back->run.regional.bins[1].kind, fgs::evaluate::RegionKind::kRing);
+  EXPECT_EQ(back->run.regional.bins[1].hi_mm, 0.75);
+  EXPECT_EQ(back->run.regional.bins[1].pore_sites, 40u);
+  EXPECT_EQ(back->run.regional.front_threshold, 0.4);
+  EXPECT_EQ(back->run.regional.mature, s.run.regional.mature);
   EXPECT_EQ(back->run.fe_solves, 4);
 }
 

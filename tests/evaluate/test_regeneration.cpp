@@ -13,46 +13,12 @@
 #include "fem/poroelastic.hpp"
 #include "geometry/design.hpp"
 #include "io/defect_io.hpp"
+#include "tiny_case.hpp"
 
 namespace {
 
 using namespace fgs;
-
-// The project's defect file (its materials and load sense), shrunk to a few millimetres.
-defect::DefectSpec tiny_defect() {
-  defect::DefectSpec s = io::load_defect(FGS_SOURCE_DIR "/designs/defects/ovine_femur_30mm.toml");
-  s.bone_outer_diameter_mm = 10.0;
-  s.bone_inner_diameter_mm = 6.0;
-  s.distal_segment_mm = 4.0;
-  s.proximal_segment_mm = 4.0;
-  s.defect_length_mm = 6.0;
-  s.scaffold_diameter_mm = 10.0;
-  s.scaffold_height_mm = 6.0;
-  s.callus_thickness_mm = 1.0;
-  s.callus_overlap_mm = 2.0;
-  s.plate.width_mm = 4.0;
-  s.plate.thickness_mm = 2.0;
-  s.plate.length_mm = 12.0;
-  s.plate.gap_mm = 0.5;
-  s.screws.count_per_segment = 1;
-  s.screws.diameter_mm = 1.5;
-  s.screws.positions_mm = {2.0};
-  s.load.axial_N = 300.0;
-  s.load.moment_Nmm = 1000.0;
-  s.mesh.fe_factor = 10;
-  return s;
-}
-
-geometry::Design tiny_design() {
-  geometry::Design d;
-  d.name = "tiny";
-  d.envelope.diameter_mm = 10.0;
-  d.envelope.height_mm = 6.0;
-  d.profile.family = geometry::ProfileFamily::kUniform;
-  d.profile.pore_mm = 1.0;
-  d.lattice.cell_mm = 2.0;
-  return d;
-}
+using fgs::test::tiny_case;
 
 evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
   evaluate::RegenerationOptions o;
@@ -65,11 +31,6 @@ evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
   // the checkpoint test relies on), not the direct one the tiny size would get by default.
   o.poro.linear_solver = fem::PoroLinearSolver::kMinres;
   return o;
-}
-
-const evaluate::ScaffoldCase& tiny_case() {
-  static const evaluate::ScaffoldCase c = evaluate::build_case(tiny_design(), tiny_defect());
-  return c;
 }
 
 }  // namespace
@@ -161,6 +122,13 @@ TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
   ASSERT_EQ(resumed.snapshots.size(), 2u);
   EXPECT_EQ(resumed.snapshots[1].codes, whole.snapshots[1].codes);
   EXPECT_EQ(resumed.fe_solves, whole.fe_solves);
+  // The regional records: every day's counts, the checkpoint's days and the resumed ones.
+  ASSERT_EQ(whole.regional.days(), whole.days.size());
+  EXPECT_EQ(saved[0].run.regional.days(), 5u);  // days 0..4
+  EXPECT_EQ(resumed.regional.mature, whole.regional.mature);
+  ASSERT_EQ(resumed.regional.bins.size(), whole.regional.bins.size());
+  for (std::size_t b = 0; b < whole.regional.bins.size(); ++b)
+    EXPECT_EQ(resumed.regional.bins[b].pore_sites, whole.regional.bins[b].pore_sites) << b;
 }
 
 TEST(Regeneration, TissuePropertiesUpdatedByElementEqualAFullAverage) {
