@@ -102,6 +102,51 @@ std::string lattice_window_vti(const defect::DefectModel& model, const std::vect
   return io::encode_vti(w, {{"label", &labels, 1}, {"cell", &window, 1}});
 }
 
+/// evaluation.json's "regional": the bins (first replicate's; every replicate has the same) and, on
+/// the days of "ingrowth" (every 30th and the last), each bin's ingrowth and the front depths, means
+/// over the replicates.
+nlohmann::json regional_json(const std::vector<evaluate::RegenerationRun>& runs, int horizon) {
+  using evaluate::RegionKind;
+  const auto& first = runs.front().regional;
+  nlohmann::json out;
+  out["definition"] =
+      "mature-bone pore sites / pore sites of each region, percent (the global ingrowth restricted to "
+      "it); end: distance of the site from the nearest bone end face, end_distal / end_proximal: the "
+      "same for the sites nearer that face, row: unit-cell rows along the axis from the distal end, "
+      "ring: radius from the scaffold axis (docs/model.md)";
+  out["front_depth_definition"] =
+      "far edge of the last end_distal / end_proximal bin of the unbroken run from that face whose "
+      "ingrowth is >= front_threshold_percent (bins without pore sites passed over); 0 if the first is below";
+  out["front_threshold_percent"] = 100.0 * first.front_threshold;
+  out["mean_over_replicates"] = runs.size();
+  nlohmann::json bins = nlohmann::json::object();
+  for (int kind = 0; kind < evaluate::kNumRegionKinds; ++kind) bins[evaluate::to_string(RegionKind(kind))] = nlohmann::json::array();
+  for (const auto& b : first.bins)
+    bins[evaluate::to_string(b.kind)].push_back({{"lo_mm", b.lo_mm}, {"hi_mm", b.hi_mm}, {"pore_sites", b.pore_sites}});
+  out["bins"] = std::move(bins);
+  nlohmann::json days = nlohmann::json::array();
+  const double n = double(runs.size());
+  for (int d = 0; d <= horizon; ++d) {
+    if (!(d % 30 == 0 || d == horizon)) continue;
+    nlohmann::json values = nlohmann::json::object();
+    for (int kind = 0; kind < evaluate::kNumRegionKinds; ++kind) values[evaluate::to_string(RegionKind(kind))] = nlohmann::json::array();
+    for (std::size_t b = 0; b < first.bins.size(); ++b) {
+      double sum = 0;
+      for (const auto& r : runs) sum += r.regional.ingrowth_percent(std::size_t(d), b);
+      values[evaluate::to_string(first.bins[b].kind)].push_back(sum / n);
+    }
+    double distal = 0, proximal = 0;
+    for (const auto& r : runs) {
+      distal += r.regional.front_depth_mm(std::size_t(d), RegionKind::kDistal) / n;
+      proximal += r.regional.front_depth_mm(std::size_t(d), RegionKind::kProximal) / n;
+    }
+    days.push_back({{"day", d}, {"ingrowth_percent", std::move(values)},
+                    {"front_depth_mm", {{"distal", distal}, {"proximal", proximal}}}});
+  }
+  out["days"] = std::move(days);
+  return out;
+}
+
 int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   // 1. Inputs.
   const geometry::Design design = io::load_design(common.input);
@@ -211,17 +256,37 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                     "pore_fibrous", "pore_cartilage", "pore_immature_bone", "pore_mature_bone", "fe_update",
                     "scaffold_peak_von_mises_MPa", "scaffold_p99_von_mises_MPa", "mean_stimulus_pores", "pore_band_resorption",
                     "pore_band_mature_bone", "pore_band_immature_bone", "pore_band_cartilage",
-                    "pore_band_fibrous"});
+                    "pore_band_fibrous", "front_depth_distal_mm", "front_depth_proximal_mm"});
   for (std::size_t r = 0; r < runs.size(); ++r)
-    for (const auto& d : runs[r].days)
+    for (std::size_t i = 0; i < runs[r].days.size(); ++i) {
+      const auto& d = runs[r].days[i];
+      const auto& reg = runs[r].regional;
       ts.add_row({std::int64_t(d.day), std::int64_t(r), d.ingrowth_percent, d.immature_percent,
                   std::int64_t(d.cells[1]), std::int64_t(d.cells[2]), std::int64_t(d.cells[3]),
                   std::int64_t(d.cells[4]), std::int64_t(d.cells[5]), d.scaffold_tissue[0],
                   d.scaffold_tissue[1], d.scaffold_tissue[2], d.scaffold_tissue[3], d.scaffold_tissue[4],
                   std::int64_t(d.fe_update), d.peak_von_mises_MPa, d.p99_von_mises_MPa, d.mean_stimulus_pores,
                   d.pore_band_fractions[0], d.pore_band_fractions[1], d.pore_band_fractions[2],
-                  d.pore_band_fractions[3], d.pore_band_fractions[4]});
+                  d.pore_band_fractions[3], d.pore_band_fractions[4],
+                  reg.front_depth_mm(i, evaluate::RegionKind::kDistal),
+                  reg.front_depth_mm(i, evaluate::RegionKind::kProximal)});
+    }
   run.write("timeseries.csv", ts.str());
+  // Where bone grows, in long format (one row per day, replicate and region): the number of bins
+  // depends on the design (rows) and the defect, so wide columns would differ between designs.
+  io::CsvWriter regional_csv({"day", "replicate", "kind", "bin", "lo_mm", "hi_mm", "pore_sites",
+                              "mature_sites", "ingrowth_percent"});
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const auto& reg = runs[r].regional;
+    for (std::size_t i = 0; i < reg.days(); ++i)
+      for (std::size_t b = 0; b < reg.bins.size(); ++b) {
+        const auto& bin = reg.bins[b];
+        regional_csv.add_row({std::int64_t(runs[r].days[i].day), std::int64_t(r), std::string(evaluate::to_string(bin.kind)),
+                              std::int64_t(bin.index), bin.lo_mm, bin.hi_mm, std::int64_t(bin.pore_sites),
+                              std::int64_t(reg.mature[i * reg.bins.size() + b]), reg.ingrowth_percent(i, b)});
+      }
+  }
+  run.write("regional.csv", regional_csv.str());
 
   // Ingrowth curve (mean over replicates) and tissue maps of the first replicate.
   std::vector<double> days, mean_ing, mean_imm;
@@ -239,6 +304,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
       per_day.push_back({{"day", d}, {"ingrowth_percent_mean", mean_of(ing)}, {"ingrowth_percent_sd", sd_of(ing)},
                          {"immature_percent_mean", mean_of(imm)}, {"immature_percent_sd", sd_of(imm)}});
   }
+  nlohmann::json regional = regional_json(runs, opt.days);
   plot::PlotSpec ps;
   ps.title = design.name + ": bone ingrowth";
   ps.x_label = "day";
@@ -275,6 +341,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   out["lattice_mm"] = spec.mesh.lattice_mm;
   out["ingrowth"] = per_day;
   out["ingrowth_definition"] = "mature-bone pore sites / scaffold pore sites, percent";
+  out["regional"] = std::move(regional);
   out["porosity"] = {{"target", first.evaluation.porosity_target}, {"model", first.evaluation.porosity_model},
                      {"voxel_in_defect", first.evaluation.porosity_voxel}};
   out["day0_scaffold_von_mises"] = {{"max_MPa", first.evaluation.peak_von_mises_MPa},

@@ -5,7 +5,10 @@
 // the same run folder is refused; 1 and 2 threads give the same bytes.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <nlohmann/json.hpp>
+
+#include "io/csv.hpp"
 
 #include "cli_test_util.hpp"
 
@@ -59,6 +62,7 @@ void expect_same_as_reference(const fs::path& run) {
   ASSERT_TRUE(fs::exists(run / "evaluation.json")) << run;
   EXPECT_EQ(evaluation_without_timings(run), evaluation_without_timings(ref));
   EXPECT_EQ(read_text(run / "timeseries.csv"), read_text(ref / "timeseries.csv"));
+  EXPECT_EQ(read_text(run / "regional.csv"), read_text(ref / "regional.csv"));
   for (const char* f : {"tissue_xz_day012.png", "tissue_xz_day024.png", "ingrowth.svg"})
     EXPECT_EQ(read_text(run / f), read_text(ref / f)) << f;
 }
@@ -88,6 +92,45 @@ TEST(EvaluateCli, ReferenceRunHasIngrowthAndIsTheSameOnTwoThreads) {
   const Result r = run_exe(args(two, 2), test_dir(kSuite) / "stderr.txt");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_same_as_reference(two);
+}
+
+TEST(EvaluateCli, RegionalIngrowthOfEveryKindAveragesToTheGlobalOneEveryDay) {
+  const fs::path ref = reference();
+  const auto ts = fgs::io::parse_csv(read_text(ref / "timeseries.csv"));
+  const auto reg = fgs::io::parse_csv(read_text(ref / "regional.csv"));
+  ASSERT_EQ(ts.size(), kDays + 2u);  // header, days 0..24
+  ASSERT_EQ(reg.front(), (std::vector<std::string>{"day", "replicate", "kind", "bin", "lo_mm", "hi_mm", "pore_sites",
+                                                   "mature_sites", "ingrowth_percent"}));
+  // (day, kind) -> pore sites, pore-weighted ingrowth
+  std::map<std::pair<int, std::string>, std::pair<double, double>> sums;
+  for (std::size_t r = 1; r < reg.size(); ++r) {
+    auto& [pores, weighted] = sums[{std::stoi(reg[r][0]), reg[r][2]}];
+    pores += std::stod(reg[r][6]);
+    weighted += std::stod(reg[r][6]) * std::stod(reg[r][8]);
+  }
+  ASSERT_EQ(sums.size(), 5u * (kDays + 1));
+  const double final_ingrowth = std::stod(ts.back()[2]);
+  EXPECT_GT(final_ingrowth, 1.0);
+  for (int day = 0; day <= kDays; ++day)
+    for (const char* kind : {"end", "end_distal", "end_proximal", "row", "ring"}) {
+      const auto it = sums.find({day, kind});
+      ASSERT_NE(it, sums.end()) << day << " " << kind;
+      const auto [pores, weighted] = it->second;
+      const bool side = std::string(kind).rfind("end_", 0) == 0;  // a side holds only part of the sites
+      if (!side) {
+        EXPECT_NEAR(weighted / pores, std::stod(ts[day + 1][2]), 1e-9) << day << " " << kind;
+      }
+    }
+  const auto key = [](const char* kind) { return std::pair<int, std::string>{kDays, kind}; };
+  const double both = sums[key("end_distal")].second + sums[key("end_proximal")].second;
+  EXPECT_NEAR(both / sums[key("end")].first, final_ingrowth, 1e-9);
+  // evaluation.json: the bins and the values on days 0, and the last.
+  const auto ev = nlohmann::json::parse(read_text(ref / "evaluation.json"));
+  const auto& regional = ev["regional"];
+  EXPECT_EQ(regional["bins"]["end"].size(), regional["days"].back()["ingrowth_percent"]["end"].size());
+  EXPECT_GT(regional["bins"]["ring"].size(), 1u);
+  EXPECT_EQ(regional["days"].back()["day"].get<int>(), kDays);
+  EXPECT_TRUE(regional["days"].back()["front_depth_mm"].contains("distal"));
 }
 
 TEST(EvaluateCli, SigintStopsAtADayWithACheckpointAndTheSameCommandResumes) {
