@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -79,15 +80,21 @@ RegionalLayout::RegionalLayout(const defect::DefectModel& model, const AxialPhas
   const auto& labels = model.labels;
   const double cx = model.scaffold_origin_mm[0], cy = model.scaffold_origin_mm[1];
 
-  // Pass 1: pore sites per layer and per column.
+  // Pass 1: pore sites per layer, per x-line and per column.
   std::vector<std::uint64_t> layer_pores(std::size_t(bz), 0), column_pores(std::size_t(bx) * by, 0);
+  line_pore_begin_.assign(std::size_t(bz) * by + 1, 0);
   for (int k = 0; k < bz; ++k)
-    for (int j = 0; j < by; ++j)
+    for (int j = 0; j < by; ++j) {
+      std::uint64_t n = 0;
       for (int i = 0; i < bx; ++i)
         if (labels[g.index(box_.lo[0] + i, box_.lo[1] + j, box_.lo[2] + k)] == kPore) {
-          ++layer_pores[std::size_t(k)];
+          ++n;
           ++column_pores[std::size_t(j) * bx + i];
         }
+      const std::size_t line = std::size_t(k) * by + j;
+      line_pore_begin_[line + 1] = line_pore_begin_[line] + n;
+      layer_pores[std::size_t(k)] += n;
+    }
   layer_pore_begin_.assign(std::size_t(bz) + 1, 0);
   for (int k = 0; k < bz; ++k) layer_pore_begin_[k + 1] = layer_pore_begin_[k] + layer_pores[std::size_t(k)];
   pore_sites_ = layer_pore_begin_.back();
@@ -194,8 +201,8 @@ RegionalLayout::RegionalLayout(const defect::DefectModel& model, const AxialPhas
       RegionBin& bin = bins_[row0 + b];
       if (bin.pore_sites == 0) bin.lo_mm = bin.hi_mm = 0;  // cannot happen between two rows that have
       // Whole sites: round off the last bits of (layers x h) (14 x 0.2 = 2.8000000000000003).
-      bin.lo_mm = std::round(bin.lo_mm * 1e9) * 1e-9;
-      bin.hi_mm = std::round(bin.hi_mm * 1e9) * 1e-9;
+      bin.lo_mm = std::round(bin.lo_mm * 1e9) / 1e9;
+      bin.hi_mm = std::round(bin.hi_mm * 1e9) / 1e9;
     }
   }
 }
@@ -212,11 +219,15 @@ std::vector<std::uint64_t> RegionalLayout::mature_sites(std::span<const std::uin
     std::vector<std::uint64_t> local(bins_.size(), 0);  // rows and rings
 #pragma omp for schedule(dynamic, 4) nowait
     for (int k = 0; k < bz; ++k) {
-      const std::uint64_t begin = layer_pore_begin_[std::size_t(k)];
-      if (layer_pore_begin_[std::size_t(k) + 1] == begin) continue;
-      std::uint64_t p = begin, n = 0;
+      if (layer_pore_begin_[std::size_t(k) + 1] == layer_pore_begin_[std::size_t(k)]) continue;
+      std::uint64_t n = 0;
       for (int j = 0; j < by; ++j) {
+        const std::size_t line = std::size_t(k) * by + j;
+        std::uint64_t p = line_pore_begin_[line];
+        if (line_pore_begin_[line + 1] == p) continue;
         const std::size_t s0 = g.index(box_.lo[0], box_.lo[1] + j, box_.lo[2] + k);
+        // Most x-lines hold no bone for most of a run: memchr finds that at memory speed.
+        if (!std::memchr(tissue.data() + s0, kMature, std::size_t(bx))) continue;
         const std::uint16_t* ring = column_ring_.data() + std::size_t(j) * bx;
         for (int i = 0; i < bx; ++i) {
           if (labels[s0 + i] != kPore) continue;

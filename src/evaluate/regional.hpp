@@ -104,6 +104,7 @@ class RegionalLayout {
   std::vector<std::uint32_t> layer_end_bin_;   ///< per box layer: its kEnd bin (index in bins_)
   std::vector<std::uint32_t> layer_side_bin_;  ///< per box layer: its kDistal or kProximal bin
   std::vector<std::uint64_t> layer_pore_begin_;  ///< per box layer + 1: first pore site (box order)
+  std::vector<std::uint64_t> line_pore_begin_;   ///< per box x-line (j fastest, then k) + 1: the same
   std::vector<std::uint16_t> column_ring_;     ///< per box (i, j): ring (index in bins_)
   std::vector<std::uint16_t> pore_row_;        ///< per pore site (box order): row (index in bins_)
 };
