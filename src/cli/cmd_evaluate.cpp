@@ -115,8 +115,8 @@ nlohmann::json regional_json(const std::vector<evaluate::RegenerationRun>& runs,
       "same for the sites nearer that face, row: unit-cell rows along the axis from the distal end, "
       "ring: radius from the scaffold axis (docs/model.md)";
   out["front_depth_definition"] =
-      "far edge of the last end_distal / end_proximal bin of the unbroken run from that face whose "
-      "ingrowth is >= front_threshold_percent (bins without pore sites passed over); 0 if the first is below";
+      "far edge of the farthest end_distal / end_proximal bin (from that face) whose ingrowth is >= "
+      "front_threshold_percent; 0 if none";
   out["front_threshold_percent"] = 100.0 * first.front_threshold;
   out["mean_over_replicates"] = runs.size();
   nlohmann::json bins = nlohmann::json::object();

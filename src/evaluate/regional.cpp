@@ -59,9 +59,7 @@ double front_depth_mm(std::span<const RegionBin> side_bins, std::span<const std:
   double depth = 0;
   for (std::size_t b = 0; b < side_bins.size(); ++b) {
     const std::uint64_t n = side_bins[b].pore_sites;
-    if (n == 0) continue;
-    if (double(mature[b]) < threshold * double(n)) break;
-    depth = side_bins[b].hi_mm;
+    if (n > 0 && double(mature[b]) >= threshold * double(n)) depth = std::max(depth, side_bins[b].hi_mm);
   }
   return depth;
 }

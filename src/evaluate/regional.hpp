@@ -31,9 +31,9 @@ struct RegionalOptions {
   /// face the marrow canal and rings 10-13 the cortical wall, where the two MSC sources enter; it is
   /// also well below the paper's unit cells (~3.4 mm), so a gradient across the radius shows.
   double ring_mm = 0.75;
-  /// The ingrowth front from a bone end reaches the far edge of the last bin of the unbroken run of
-  /// bins from that face whose mature-bone fraction is >= this (bins without pore sites are passed
-  /// over); 0 when the first bin is below it. In (0, 1].
+  /// The ingrowth front from a bone end: the far edge of the farthest bin on that side whose
+  /// mature-bone fraction is >= this (bins without pore sites never count); 0 when there is none.
+  /// A dip near the face (a strut layer, a slow first bin) does not hide bone behind it. In (0, 1].
   double front_threshold = 0.5;
   /// Throws core::InputError naming the field.
   void validate() const;
@@ -69,8 +69,8 @@ struct RegionalSeries {
   double front_depth_mm(std::size_t day, RegionKind side) const;
 };
 
-/// The front depth (RegionalOptions::front_threshold) over the bins of one side, in index order, with
-/// their mature-bone pore sites: the hi_mm of the last bin of the run, 0 if none.
+/// The front depth (RegionalOptions::front_threshold) over the bins of one side, with their
+/// mature-bone pore sites: the largest hi_mm of a bin at or above the threshold, 0 if none.
 double front_depth_mm(std::span<const RegionBin> side_bins, std::span<const std::uint64_t> mature,
                       double threshold);
 

@@ -49,8 +49,9 @@ std::string args(const fs::path& out, int threads = 1, const std::string& extra 
 fs::path reference() {
   const fs::path out = fs::path(FGS_BINARY_DIR) / kSuite / "reference" / "run";
   BuildLock lock(out.parent_path() / ".lock");
-  // A reference from before regional.csv existed (an older build folder) is made again.
-  if (!fs::exists(out / "evaluation.json") || !fs::exists(out / "regional.csv")) {
+  // Made again when the executable is newer (a build folder kept across changes of the outputs).
+  if (!fs::exists(out / "evaluation.json") ||
+      fs::last_write_time(FGS_EXE) > fs::last_write_time(out / "evaluation.json")) {
     const Result r = run_exe(args(out), out.parent_path() / "stderr.txt");
     EXPECT_EQ(r.exit_code, 0) << r.err;
   }

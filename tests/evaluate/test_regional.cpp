@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "abm/regeneration_model.hpp"
@@ -112,24 +113,27 @@ TEST(Regional, HandMadeModelHasTheBinsAndCountsWorkedOutByHand) {
   EXPECT_EQ(mature[ring[1]], 40u * 6u + 20u);
   EXPECT_EQ(mature[ring[2]], 11u * 6u + 6u);
 
-  // Front: distal bins 100 %, 75 %, 0 %, 100 %: the unbroken run ends at 2 mm (bin 3 is beyond the
-  // gap); proximal bin 0 is exactly 50 % (>= the threshold), bin 1 empty of bone: 1 mm.
+  // Front: distal bins 100 %, 75 %, 0 %, 100 %: the farthest at 50 % or more ends at 4 mm (the gap
+  // does not stop it); proximal bin 0 is exactly 50 % (>= the threshold), the others 0 %: 1 mm.
   auto series = layout.series();
   layout.record(hand_made_tissue(m), series);
   ASSERT_EQ(series.days(), 1u);
-  EXPECT_DOUBLE_EQ(series.front_depth_mm(0, RegionKind::kDistal), 2.0);
+  EXPECT_DOUBLE_EQ(series.front_depth_mm(0, RegionKind::kDistal), 4.0);
   EXPECT_DOUBLE_EQ(series.front_depth_mm(0, RegionKind::kProximal), 1.0);
   EXPECT_DOUBLE_EQ(series.ingrowth_percent(0, distal[1]), 100.0 * 95.0 / 126.0);
 }
 
-TEST(Regional, FrontDepthIsTheUnbrokenRunFromTheFacePassingOverEmptyBins) {
+TEST(Regional, FrontDepthIsTheFarEdgeOfTheFarthestBinAtTheThreshold) {
   auto bin = [](int i, std::uint64_t pores) { return RegionBin{RegionKind::kDistal, i, double(i), i + 1.0, pores}; };
-  const std::vector<RegionBin> bins{bin(0, 0), bin(1, 10), bin(2, 10), bin(3, 10)};
-  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, std::vector<std::uint64_t>{0, 6, 5, 9}, 0.5), 4.0);
-  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, std::vector<std::uint64_t>{0, 6, 4, 9}, 0.5), 2.0);
-  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, std::vector<std::uint64_t>{0, 4, 10, 10}, 0.5), 0.0);
-  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, std::vector<std::uint64_t>{0, 10, 10, 10}, 1.0), 4.0);
-  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, std::vector<std::uint64_t>{0, 10, 9, 10}, 1.0), 2.0);
+  const std::vector<RegionBin> bins{bin(0, 10), bin(1, 10), bin(2, 10), bin(3, 0), bin(4, 10)};
+  using M = std::vector<std::uint64_t>;
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{6, 5, 9, 0, 4}, 0.5), 3.0);
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{4, 6, 4, 0, 3}, 0.5), 2.0);   // a slow first bin
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{4, 4, 4, 0, 5}, 0.5), 5.0);   // exactly 50 % counts
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{4, 4, 4, 0, 4}, 0.5), 0.0);   // none
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{10, 10, 9, 0, 0}, 1.0), 2.0);
+  EXPECT_DOUBLE_EQ(evaluate::front_depth_mm(bins, M{10, 10, 10, 0, 10}, 1.0), 5.0);  // empty bin 3 skipped
+  EXPECT_THROW(evaluate::front_depth_mm(bins, M{1, 2}, 0.5), std::invalid_argument);
 }
 
 TEST(Regional, EveryKindPartitionsThePoreSitesAndAveragesToTheGlobalIngrowth) {
