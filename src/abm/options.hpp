@@ -3,6 +3,8 @@
 /// ambiguities as documented switches, and the initial-seeding geometry.
 #include <cstdint>
 
+#include "core/violation.hpp"
+
 namespace fgs::abm {
 
 /// How a per-element expected number of events (rate x count) becomes an integer.
@@ -73,8 +75,8 @@ struct AbmOptions {
 
   std::uint64_t seed = 1;  ///< random seed
 
-  /// Throws core::InputError (file "", key "abm.<name>") for a value out of range.
-  void validate() const;
+  /// The first rule broken, if any (keys: the member names).
+  core::Violation validate() const;
   /// Random-walk jumps a day on a lattice of spacing h_mm: floor(speed x 24 / (1000 h_mm)).
   int jumps_per_day(double h_mm) const;
 };

@@ -55,7 +55,7 @@ struct RegenerationModel::Scratch {
 RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std::uint8_t> labels,
                                      int fe_factor, const AbmOptions& options)
     : lattice_(lattice), k_(fe_factor), options_(options), labels_(std::move(labels)) {
-  options_.validate();
+  core::throw_if_broken(options_.validate().nested("abm"), "abm options");
   if (lattice_.nx <= 0 || lattice_.ny <= 0 || lattice_.nz <= 0 || !(lattice_.h > 0))
     throw std::invalid_argument("RegenerationModel: empty lattice or non-positive spacing");
   if (labels_.size() != lattice_.size())

@@ -26,7 +26,7 @@ std::array<std::size_t, 8> DefectModel::label_counts() const {
 }
 
 DefectModel build_defect(const DefectSpec& spec, const ScaffoldVoxelizer& voxelize) {
-  spec.validate();
+  core::throw_if_broken(spec.validate(), "defect");
   DefectModel m;
   m.spec = spec;
   const double h = spec.mesh.lattice_mm;

@@ -2,106 +2,108 @@
 
 #include <cmath>
 
-#include "core/error.hpp"
+#include "core/violation.hpp"
 #include "core/fingerprint.hpp"
 #include "core/format.hpp"
 
 namespace fgs::defect {
 
 namespace {
-[[noreturn]] void fail(const std::string& key, double value, const std::string& rule) {
-  throw core::InputError("defect", key, core::format_number(value), rule);
+void fail(core::FirstViolation& r, const std::string& key, double value, const std::string& rule) {
+  r.require(false, key, value, rule);
 }
-void positive(const std::string& key, double v) {
-  if (!(v > 0.0) || !std::isfinite(v)) fail(key, v, "must be > 0");
+void positive(core::FirstViolation& r, const std::string& key, double v) {
+  if (!(v > 0.0) || !std::isfinite(v)) fail(r, key, v, "must be > 0");
 }
-void non_negative(const std::string& key, double v) {
-  if (!(v >= 0.0) || !std::isfinite(v)) fail(key, v, "must be >= 0");
+void non_negative(core::FirstViolation& r, const std::string& key, double v) {
+  if (!(v >= 0.0) || !std::isfinite(v)) fail(r, key, v, "must be >= 0");
 }
-void check_material(const std::string& key, const SiteMaterial& m) {
-  positive(key + ".youngs_MPa", m.youngs_MPa);
-  if (!(m.poisson >= 0.0 && m.poisson < 0.5)) fail(key + ".poisson", m.poisson, "must be in [0, 0.5)");
-  non_negative(key + ".permeability_mm4_per_Ns", m.permeability_mm4_per_Ns);
-  if (!(m.porosity >= 0.0 && m.porosity < 1.0)) fail(key + ".porosity", m.porosity, "must be in [0, 1)");
+void check_material(core::FirstViolation& r, const std::string& key, const SiteMaterial& m) {
+  positive(r, key + ".youngs_MPa", m.youngs_MPa);
+  if (!(m.poisson >= 0.0 && m.poisson < 0.5)) fail(r, key + ".poisson", m.poisson, "must be in [0, 0.5)");
+  non_negative(r, key + ".permeability_mm4_per_Ns", m.permeability_mm4_per_Ns);
+  if (!(m.porosity >= 0.0 && m.porosity < 1.0)) fail(r, key + ".porosity", m.porosity, "must be in [0, 1)");
   if (m.porosity > 0.0) {
-    positive(key + ".grain_bulk_MPa", m.grain_bulk_MPa);
-    positive(key + ".fluid_bulk_MPa", m.fluid_bulk_MPa);
+    positive(r, key + ".grain_bulk_MPa", m.grain_bulk_MPa);
+    positive(r, key + ".fluid_bulk_MPa", m.fluid_bulk_MPa);
   }
 }
 }  // namespace
 
-void DefectSpec::validate() const {
-  positive("bone.outer_diameter_mm", bone_outer_diameter_mm);
-  positive("bone.inner_diameter_mm", bone_inner_diameter_mm);
+core::Violation DefectSpec::validate() const {
+  core::FirstViolation r;
+  positive(r, "bone.outer_diameter_mm", bone_outer_diameter_mm);
+  positive(r, "bone.inner_diameter_mm", bone_inner_diameter_mm);
   if (bone_inner_diameter_mm >= bone_outer_diameter_mm)
-    fail("bone.inner_diameter_mm", bone_inner_diameter_mm, "must be < bone.outer_diameter_mm");
-  positive("bone.distal_segment_mm", distal_segment_mm);
-  positive("bone.proximal_segment_mm", proximal_segment_mm);
-  positive("defect.length_mm", defect_length_mm);
-  positive("scaffold.diameter_mm", scaffold_diameter_mm);
-  positive("scaffold.height_mm", scaffold_height_mm);
-  non_negative("scaffold.offset_mm", scaffold_offset_mm);
+    fail(r, "bone.inner_diameter_mm", bone_inner_diameter_mm, "must be < bone.outer_diameter_mm");
+  positive(r, "bone.distal_segment_mm", distal_segment_mm);
+  positive(r, "bone.proximal_segment_mm", proximal_segment_mm);
+  positive(r, "defect.length_mm", defect_length_mm);
+  positive(r, "scaffold.diameter_mm", scaffold_diameter_mm);
+  positive(r, "scaffold.height_mm", scaffold_height_mm);
+  non_negative(r, "scaffold.offset_mm", scaffold_offset_mm);
   if (scaffold_offset_mm + scaffold_height_mm > defect_length_mm + 1e-9)
-    fail("scaffold.height_mm", scaffold_height_mm, "scaffold.offset_mm + height_mm must be <= defect.length_mm");
-  non_negative("callus.thickness_mm", callus_thickness_mm);
-  non_negative("callus.overlap_mm", callus_overlap_mm);
+    fail(r, "scaffold.height_mm", scaffold_height_mm, "scaffold.offset_mm + height_mm must be <= defect.length_mm");
+  non_negative(r, "callus.thickness_mm", callus_thickness_mm);
+  non_negative(r, "callus.overlap_mm", callus_overlap_mm);
   if (callus_overlap_mm > std::min(distal_segment_mm, proximal_segment_mm))
-    fail("callus.overlap_mm", callus_overlap_mm, "must not exceed a bone segment's length");
-  positive("plate.width_mm", plate.width_mm);
-  positive("plate.thickness_mm", plate.thickness_mm);
-  positive("plate.length_mm", plate.length_mm);
-  non_negative("plate.gap_mm", plate.gap_mm);
+    fail(r, "callus.overlap_mm", callus_overlap_mm, "must not exceed a bone segment's length");
+  positive(r, "plate.width_mm", plate.width_mm);
+  positive(r, "plate.thickness_mm", plate.thickness_mm);
+  positive(r, "plate.length_mm", plate.length_mm);
+  non_negative(r, "plate.gap_mm", plate.gap_mm);
   if (plate.length_mm > total_length_mm())
-    fail("plate.length_mm", plate.length_mm, "must not exceed the bone length (segments + defect)");
+    fail(r, "plate.length_mm", plate.length_mm, "must not exceed the bone length (segments + defect)");
   if (plate.width_mm > bone_outer_diameter_mm)
-    fail("plate.width_mm", plate.width_mm, "must be <= bone.outer_diameter_mm");
+    fail(r, "plate.width_mm", plate.width_mm, "must be <= bone.outer_diameter_mm");
   if (screws.count_per_segment < 0)
-    fail("screws.count_per_segment", screws.count_per_segment, "must be >= 0");
+    fail(r, "screws.count_per_segment", screws.count_per_segment, "must be >= 0");
   if (screws.count_per_segment > 0) {
-    positive("screws.diameter_mm", screws.diameter_mm);
+    positive(r, "screws.diameter_mm", screws.diameter_mm);
     if (screws.diameter_mm >= plate.width_mm)
-      fail("screws.diameter_mm", screws.diameter_mm, "must be < plate.width_mm");
+      fail(r, "screws.diameter_mm", screws.diameter_mm, "must be < plate.width_mm");
   }
   if (int(screws.positions_mm.size()) != screws.count_per_segment)
-    fail("screws.positions_mm", double(screws.positions_mm.size()),
+    fail(r, "screws.positions_mm", double(screws.positions_mm.size()),
          "must have screws.count_per_segment entries");
-  const double r = 0.5 * screws.diameter_mm;
+  const double screw_r = 0.5 * screws.diameter_mm;
   const double plate_reach = 0.5 * (plate.length_mm - defect_length_mm);  // plate length over each segment
   for (std::size_t i = 0; i < screws.positions_mm.size(); ++i) {
     const double p = screws.positions_mm[i];
     const std::string key = "screws.positions_mm[" + std::to_string(i) + "]";
-    if (!(p - r >= 0.0)) fail(key, p, "the screw must lie in the bone segment (position >= diameter/2)");
-    if (p + r > std::min(distal_segment_mm, proximal_segment_mm))
-      fail(key, p, "the screw must lie in both bone segments (position + diameter/2 <= segment length)");
-    if (p + r > plate_reach + 1e-9)
-      fail(key, p, "the screw must pass through the plate (position + diameter/2 <= (plate length - defect)/2)");
+    if (!(p - screw_r >= 0.0)) fail(r, key, p, "the screw must lie in the bone segment (position >= diameter/2)");
+    if (p + screw_r > std::min(distal_segment_mm, proximal_segment_mm))
+      fail(r, key, p, "the screw must lie in both bone segments (position + diameter/2 <= segment length)");
+    if (p + screw_r > plate_reach + 1e-9)
+      fail(r, key, p, "the screw must pass through the plate (position + diameter/2 <= (plate length - defect)/2)");
     if (i > 0 && p - screws.positions_mm[i - 1] < screws.diameter_mm)
-      fail(key, p, "positions must increase by at least one screw diameter");
+      fail(r, key, p, "positions must increase by at least one screw diameter");
   }
-  check_material("materials.granulation", materials.granulation);
-  check_material("materials.fibrous", materials.fibrous);
-  check_material("materials.cartilage", materials.cartilage);
-  check_material("materials.immature_bone", materials.immature_bone);
-  check_material("materials.mature_bone", materials.mature_bone);
-  check_material("materials.cortical_bone", materials.cortical_bone);
-  check_material("materials.marrow", materials.marrow);
-  check_material("materials.titanium", materials.titanium);
-  check_material("materials.steel", materials.steel);
-  non_negative("load.axial_N", load.axial_N);
-  non_negative("load.moment_Nmm", load.moment_Nmm);
+  check_material(r, "materials.granulation", materials.granulation);
+  check_material(r, "materials.fibrous", materials.fibrous);
+  check_material(r, "materials.cartilage", materials.cartilage);
+  check_material(r, "materials.immature_bone", materials.immature_bone);
+  check_material(r, "materials.mature_bone", materials.mature_bone);
+  check_material(r, "materials.cortical_bone", materials.cortical_bone);
+  check_material(r, "materials.marrow", materials.marrow);
+  check_material(r, "materials.titanium", materials.titanium);
+  check_material(r, "materials.steel", materials.steel);
+  non_negative(r, "load.axial_N", load.axial_N);
+  non_negative(r, "load.moment_Nmm", load.moment_Nmm);
   if (load.moment_axis[2] != 0.0)
-    fail("load.moment_axis[2]", load.moment_axis[2], "a bending moment has no z component");
+    fail(r, "load.moment_axis[2]", load.moment_axis[2], "a bending moment has no z component");
   if (load.moment_Nmm > 0.0 && std::hypot(load.moment_axis[0], load.moment_axis[1]) == 0.0)
-    fail("load.moment_axis", 0.0, "must be a non-zero direction");
-  positive("mesh.lattice_mm", mesh.lattice_mm);
-  if (mesh.grid_multiple < 1) fail("mesh.grid_multiple", mesh.grid_multiple, "must be >= 1");
+    fail(r, "load.moment_axis", 0.0, "must be a non-zero direction");
+  positive(r, "mesh.lattice_mm", mesh.lattice_mm);
+  if (mesh.grid_multiple < 1) fail(r, "mesh.grid_multiple", mesh.grid_multiple, "must be >= 1");
   if (mesh.fe_factor < 1 || mesh.grid_multiple % mesh.fe_factor != 0)
-    fail("mesh.fe_factor", mesh.fe_factor, "must be >= 1 and divide mesh.grid_multiple");
-  non_negative("mesh.margin_mm", mesh.margin_mm);
+    fail(r, "mesh.fe_factor", mesh.fe_factor, "must be >= 1 and divide mesh.grid_multiple");
+  non_negative(r, "mesh.margin_mm", mesh.margin_mm);
   const double lengths[] = {distal_segment_mm, proximal_segment_mm, defect_length_mm, scaffold_height_mm};
   for (double len : lengths)
     if (len / mesh.lattice_mm < 2.0)
-      fail("mesh.lattice_mm", mesh.lattice_mm, "every length must span at least 2 lattice sites");
+      fail(r, "mesh.lattice_mm", mesh.lattice_mm, "every length must span at least 2 lattice sites");
+  return r.result();
 }
 
 ElementFactor element_factor(const DefectSpec& spec, double element_mm) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "core/violation.hpp"
+
 namespace fgs::defect {
 
 /// Constitutive data of one material at a lattice site (poroelastic tissue or linear elastic solid).
@@ -83,8 +85,8 @@ struct DefectSpec {
   MeshSpec mesh;
 
   /// Checks ranges and the consistency of the parts (scaffold inside the defect, screws inside
-  /// segments and plate, ...); throws core::InputError("defect", field, value, rule).
-  void validate() const;
+  /// segments and plate, ...); the first rule broken, keys as in a defect file ("plate.width_mm").
+  core::Violation validate() const;
   /// Total bone length distal + defect + proximal [mm].
   double total_length_mm() const { return distal_segment_mm + defect_length_mm + proximal_segment_mm; }
 };

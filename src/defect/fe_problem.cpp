@@ -94,17 +94,17 @@ std::vector<double> coupling_forces(const core::Grid3& eg, const FaceNodes& face
   return f;
 }
 
-void CouplingOptions::validate() const {
+core::Violation CouplingOptions::validate() const {
   if (!(cap_length_mm > 0.0) || !std::isfinite(cap_length_mm))
-    throw core::InputError("coupling", "cap_length_mm", std::to_string(cap_length_mm), "must be > 0");
+    return core::broken("cap_length_mm", cap_length_mm, "must be > 0");
   if (!(cap_stiffness_factor >= 1.0) || !std::isfinite(cap_stiffness_factor))
-    throw core::InputError("coupling", "cap_stiffness_factor", std::to_string(cap_stiffness_factor),
-                           "must be >= 1");
+    return core::broken("cap_stiffness_factor", cap_stiffness_factor, "must be >= 1");
+  return {};
 }
 
 fem::ElasticProblem make_elastic_problem(const DefectModel& model, int f, const ElementProperties& props,
                                          const CouplingOptions& coupling) {
-  coupling.validate();
+  core::throw_if_broken(coupling.validate(), "coupling");
   check_grid(model, f, props);
   fem::ElasticProblem p;
   p.grid = props.grid;

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/violation.hpp"
 #include "defect/defect_model.hpp"
 #include "defect/materials.hpp"
 #include "fem/problem.hpp"
@@ -47,12 +48,12 @@ enum class Coupling {
                   ///< times stiffer, so the end face stays plane, as under the paper's rigid coupling
 };
 
-/// Options of the end-face coupling; validate() throws core::InputError("coupling", field, ...).
+/// Options of the end-face coupling; validate() returns the first rule broken.
 struct CouplingOptions {
   Coupling kind = Coupling::kDistributing;
   double cap_length_mm = 2.0;          ///< length of the stiffened end of the bone, > 0
   double cap_stiffness_factor = 100.0;  ///< Young's modulus multiplier in the cap, >= 1
-  void validate() const;
+  core::Violation validate() const;
 };
 
 /// The elastic problem: elements from `props` (grid must be model.lattice.coarsened(fe_factor); throws

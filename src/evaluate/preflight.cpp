@@ -189,16 +189,14 @@ void check_design_fits_defect(const geometry::Design& design, const defect::Defe
   defect::DefectSpec placed = spec;
   placed.scaffold_diameter_mm = design.envelope.diameter_mm;
   placed.scaffold_height_mm = design.envelope.height_mm;
-  try {
-    placed.validate();
-  } catch (const core::InputError& e) {
-    if (e.rule().find("lattice site") != std::string::npos && design.envelope.height_mm / spec.mesh.lattice_mm < 2.0)
+  if (const core::Violation v = placed.validate(); !v.ok()) {
+    if (v.rule.find("lattice site") != std::string::npos && design.envelope.height_mm / spec.mesh.lattice_mm < 2.0)
       throw core::InputError(files.design, "envelope.height_mm", core::format_number(design.envelope.height_mm),
                              "must span at least 2 lattice sites of mesh.lattice_mm = " +
                                  core::format_number(spec.mesh.lattice_mm) + " in " + files.defect);
-    if (e.key().rfind("scaffold.", 0) == 0)
-      throw core::InputError(files.design, "envelope." + e.key().substr(9), e.value(), e.rule());
-    throw core::InputError(files.defect, e.key(), e.value(), e.rule());
+    if (v.key.rfind("scaffold.", 0) == 0)
+      throw core::InputError(files.design, "envelope." + v.key.substr(9), v.value, v.rule);
+    throw core::InputError(files.defect, v.key, v.value, v.rule);
   }
 }
 

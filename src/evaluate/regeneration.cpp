@@ -175,24 +175,24 @@ const defect::ElementProperties& TissueProperties::update(const abm::Regeneratio
   return current_;
 }
 
-void RegenerationOptions::validate() const {
-  auto bad = [](const std::string& key, double v, const std::string& rule) {
-    throw core::InputError("evaluation options", key, core::format_number(v), rule);
-  };
-  if (const core::Violation v = fidelity.validate(); !v.ok())
-    throw core::InputError("evaluation options", v.key, v.value, v.rule);
-  if (moving_average_days < 1 || moving_average_days > 100) bad("moving_average_days", moving_average_days, "must be in [1, 100]");
-  if (!(ramp_time_s > 0)) bad("ramp_time_s", ramp_time_s, "must be > 0");
-  if (ramp_steps < 1 || ramp_steps > 100) bad("ramp_steps", ramp_steps, "must be in [1, 100]");
-  regional.validate();
-  poro.validate();
-  poro_reuse.validate();
-  elastic.validate();
+core::Violation RegenerationOptions::validate() const {
+  if (const core::Violation v = fidelity.validate(); !v.ok()) return v;
+  core::FirstViolation check;
+  check.require(moving_average_days >= 1 && moving_average_days <= 100, "moving_average_days",
+                moving_average_days, "must be in [1, 100]");
+  check.require(ramp_time_s > 0, "ramp_time_s", ramp_time_s, "must be > 0");
+  check.require(ramp_steps >= 1 && ramp_steps <= 100, "ramp_steps", ramp_steps, "must be in [1, 100]");
+  check.add(abm.validate(), "abm");
+  check.add(regional.validate(), "regional");
+  check.add(poro.validate(), "poro");
+  check.add(poro_reuse.validate(), "poro_reuse");
+  check.add(elastic.validate(), "elastic");
+  return check.result();
 }
 
 RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOptions& opt,
                                  const ProgressFn& progress, const CheckpointHooks& checkpoints) {
-  opt.validate();
+  core::throw_if_broken(opt.validate(), "evaluation options");
   if (!c.feasible) throw std::invalid_argument("run_regeneration: infeasible case");
   const defect::DefectModel& model = c.model;
   const Fidelity& fid = opt.fidelity;

@@ -36,8 +36,8 @@ struct RegenerationOptions {
   /// Called with each poroelastic FE update's problem (day, problem) before it is solved, for solver
   /// studies on the loop's real sequence of problems (bench/fem/bench_poro_updates); empty: not called.
   std::function<void(int, const fem::PoroelasticProblem&)> on_poroelastic_problem;
-  /// Throws core::InputError naming the field.
-  void validate() const;
+  /// The first rule broken, if any (keys: the member names, nested ones dotted: "poro.max_iterations").
+  core::Violation validate() const;
 };
 
 /// One kept x–z mid-plane of the lattice: codes per site (row 0 = top = largest z), see map_codes().

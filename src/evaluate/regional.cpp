@@ -17,13 +17,12 @@ constexpr auto kPore = std::uint8_t(core::Label::kPore);
 constexpr auto kMature = std::uint8_t(abm::Tissue::kMatureBone);
 }  // namespace
 
-void RegionalOptions::validate() const {
-  auto bad = [](const char* key, double v, const char* rule) {
-    throw core::InputError("evaluation options", std::string("regional.") + key, core::format_number(v), rule);
-  };
-  if (!(end_bin_mm > 0)) bad("end_bin_mm", end_bin_mm, "must be > 0");
-  if (!(ring_mm > 0)) bad("ring_mm", ring_mm, "must be > 0");
-  if (!(front_threshold > 0 && front_threshold <= 1)) bad("front_threshold", front_threshold, "must be in (0, 1]");
+core::Violation RegionalOptions::validate() const {
+  if (!(end_bin_mm > 0)) return core::broken("end_bin_mm", end_bin_mm, "must be > 0");
+  if (!(ring_mm > 0)) return core::broken("ring_mm", ring_mm, "must be > 0");
+  if (!(front_threshold > 0 && front_threshold <= 1))
+    return core::broken("front_threshold", front_threshold, "must be in (0, 1]");
+  return {};
 }
 
 const char* to_string(RegionKind kind) {
@@ -69,7 +68,7 @@ double front_depth_mm(std::span<const RegionBin> side_bins, std::span<const std:
 RegionalLayout::RegionalLayout(const defect::DefectModel& model, const AxialPhase& phase,
                                const RegionalOptions& options)
     : labels_(&model.labels), lattice_(model.lattice), box_(model.scaffold_box), options_(options) {
-  options_.validate();
+  core::throw_if_broken(options_.validate().nested("regional"), "evaluation options");
   const core::Grid3& g = lattice_;
   const double h = g.h;
   const int bx = box_.hi[0] - box_.lo[0], by = box_.hi[1] - box_.lo[1], bz = box_.hi[2] - box_.lo[2];

@@ -21,6 +21,7 @@
 
 #include "defect/defect_model.hpp"
 #include "geometry/lattice.hpp"
+#include "core/violation.hpp"
 
 namespace fgs::evaluate {
 
@@ -35,8 +36,8 @@ struct RegionalOptions {
   /// mature-bone fraction is >= this (bins without pore sites never count); 0 when there is none.
   /// A dip near the face (a strut layer, a slow first bin) does not hide bone behind it. In (0, 1].
   double front_threshold = 0.5;
-  /// Throws core::InputError naming the field.
-  void validate() const;
+  /// The first rule broken, if any (keys: the member names).
+  core::Violation validate() const;
 };
 
 /// Kinds of region (int32 so that RegionBin has no padding: it is written to checkpoints as bytes).

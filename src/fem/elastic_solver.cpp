@@ -789,10 +789,9 @@ double estimate_lmax(const Level& L, int nt, int steps = 12) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------
-void SolverOptions::validate() const {
-  auto fail = [](const char* key, double v, const char* rule) {
-    throw core::InputError("SolverOptions", key, std::to_string(v), rule);
-  };
+core::Violation SolverOptions::validate() const {
+  core::FirstViolation check;
+  auto fail = [&check](const char* key, double v, const char* rule) { check.require(false, key, v, rule); };
   if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0))
     fail("relative_tolerance", relative_tolerance, "must be in (0, 1)");
   if (max_iterations < 1) fail("max_iterations", max_iterations, "must be >= 1");
@@ -808,6 +807,7 @@ void SolverOptions::validate() const {
   if (stiff_block_level < 0) fail("stiff_block_level", stiff_block_level, "must be >= 0");
   if (!(stiff_block_max_share > 0.0 && stiff_block_max_share <= 1.0))
     fail("stiff_block_max_share", stiff_block_max_share, "must be in (0, 1]");
+  return check.result();
 }
 
 void validate_problem(const ElasticProblem& pb) {
@@ -1247,7 +1247,7 @@ struct ElasticSolver::Impl {
 };
 
 ElasticSolver::ElasticSolver(const ElasticProblem& problem, SolverOptions options) : impl_(std::make_unique<Impl>()) {
-  options.validate();
+  core::throw_if_broken(options.validate(), "SolverOptions");
   validate_problem(problem);
   impl_->opt = options;
   impl_->nt = resolve_threads(options.threads);

@@ -34,6 +34,7 @@
 
 #include "core/error.hpp"
 #include "fem/problem.hpp"
+#include "core/violation.hpp"
 
 namespace fgs::fem {
 
@@ -48,7 +49,7 @@ enum class Preconditioner { kMultigrid, kJacobi };
 /// against 5.2-5.3 s for V in one comparison (bench/fem/README.md).
 enum class Cycle { kV, kW };
 
-/// Options of the elastic solver; validate() throws core::InputError naming the offending field.
+/// Options of the elastic solver; validate() returns the first rule broken (keys: the member names).
 struct SolverOptions {
   Preconditioner preconditioner = Preconditioner::kMultigrid;
   double relative_tolerance = 1e-8;  ///< stop when |f - K u| <= tol |f| (Euclidean, free dofs), in (0, 1)
@@ -84,7 +85,7 @@ struct SolverOptions {
   /// are those interpolating onto stiff finer ones (a block 8^l times smaller). >= 0; no block on the
   /// coarsest level (solved exactly anyway).
   int stiff_block_level = 0;
-  void validate() const;
+  core::Violation validate() const;
 };
 
 /// Result of an elastic solve.

@@ -94,21 +94,19 @@ double dot(const std::vector<double>& a, const std::vector<double>& b) {
   return s;
 }
 
-void require(bool ok, const std::string& key, const std::string& value, const std::string& rule) {
-  if (!ok) throw core::InputError("PoroelasticOptions", key, value, rule);
-}
 
 }  // namespace
 
-void PoroelasticOptions::validate() const {
-  require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "relative_tolerance",
-          std::to_string(relative_tolerance), "must be in (0, 1)");
-  require(preconditioner_max_poisson >= 0.0 && preconditioner_max_poisson < 0.5, "preconditioner_max_poisson",
-          std::to_string(preconditioner_max_poisson), "must be in [0, 0.5)");
-  require(schur_scale > 0.0 && std::isfinite(schur_scale), "schur_scale", std::to_string(schur_scale),
-          "must be positive");
-  require(max_iterations > 0, "max_iterations", std::to_string(max_iterations), "must be positive");
-  multigrid.validate();
+core::Violation PoroelasticOptions::validate() const {
+  core::FirstViolation check;
+  check.require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "relative_tolerance", relative_tolerance,
+                "must be in (0, 1)");
+  check.require(preconditioner_max_poisson >= 0.0 && preconditioner_max_poisson < 0.5,
+                "preconditioner_max_poisson", preconditioner_max_poisson, "must be in [0, 0.5)");
+  check.require(schur_scale > 0.0 && std::isfinite(schur_scale), "schur_scale", schur_scale, "must be positive");
+  check.require(max_iterations > 0, "max_iterations", max_iterations, "must be positive");
+  check.add(multigrid.validate(), "multigrid");
+  return check.result();
 }
 
 using Cholmod = Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower>;
@@ -720,7 +718,7 @@ core::SolveStatus PoroelasticStepper::Impl::minres(const std::vector<double>& b,
 PoroelasticStepper::PoroelasticStepper(const PoroelasticProblem& problem, const PoroelasticOptions& options,
                                        const std::vector<std::vector<std::size_t>>& ties)
     : impl_(std::make_unique<Impl>()) {
-  options.validate();
+  core::throw_if_broken(options.validate(), "PoroelasticOptions");
   impl_->prob = problem;
   impl_->opt = options;
   impl_->setup(ties);
@@ -822,9 +820,10 @@ void PoroelasticStepper::fill_fields(PoroelasticSolution& out) const {
   }
 }
 
-void PoroelasticReuse::validate() const {
+core::Violation PoroelasticReuse::validate() const {
   if (!(rebuild_growth >= 0.0 && std::isfinite(rebuild_growth)))
-    throw core::InputError("PoroelasticReuse", "rebuild_growth", std::to_string(rebuild_growth), "must be >= 0");
+    return core::broken("rebuild_growth", rebuild_growth, "must be >= 0");
+  return {};
 }
 
 struct PoroelasticSequence::State {
@@ -848,8 +847,8 @@ struct PoroelasticSequence::State {
 
 PoroelasticSequence::PoroelasticSequence(const PoroelasticOptions& options, const PoroelasticReuse& reuse)
     : s_(std::make_unique<State>()) {
-  options.validate();
-  reuse.validate();
+  core::throw_if_broken(options.validate(), "PoroelasticOptions");
+  core::throw_if_broken(reuse.validate(), "PoroelasticReuse");
   s_->opt = options;
   s_->reuse = reuse;
 }
@@ -980,7 +979,7 @@ PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem
 
 PoroelasticSolution solve_poroelastic(const PoroelasticProblem& problem, const PoroelasticOptions& options,
                                       const PoroelasticSolution* warm_start) {
-  options.validate();
+  core::throw_if_broken(options.validate(), "PoroelasticOptions");
   PoroelasticSequence seq(options);
   if (warm_start) seq.set_warm_start(*warm_start);
   return seq.solve(problem);

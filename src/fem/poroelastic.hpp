@@ -54,6 +54,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/violation.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/fields.hpp"
 #include "fem/problem.hpp"
@@ -89,7 +90,7 @@ enum class PoroSchurApproximation {
   kSparseIncomplete,  ///< the same matrix, incomplete Cholesky (cheaper to apply, more iterations)
 };
 
-/// Options of the poroelastic solve; validate() throws core::InputError naming the bad field.
+/// Options of the poroelastic solve; validate() returns the first rule broken.
 struct PoroelasticOptions {
   double relative_tolerance = 1e-4;      ///< MINRES: preconditioned residual / preconditioned rhs (see above)
   int max_iterations = 2000;             ///< MINRES iterations per time step
@@ -121,8 +122,8 @@ struct PoroelasticOptions {
   /// a thread of its own beside the multigrid cycle (whose coarse levels use one thread). The numbers
   /// are the same either way.
   bool overlap_pressure_solve = true;
-  /// Throws core::InputError("PoroelasticOptions", field, value, rule) on a bad value.
-  void validate() const;
+  /// The first rule broken, if any (keys: the member names, "multigrid.<name>").
+  core::Violation validate() const;
 };
 
 /// Result of a ramped poroelastic solve; fields at the end of the ramp (t = ramp_time_s).
@@ -166,8 +167,8 @@ struct PoroelasticReuse {
   bool numeric = false;
   double rebuild_growth = 0.25;  ///< >= 0
   PoroGuess guess = PoroGuess::kScaledLast;
-  /// Throws core::InputError("PoroelasticReuse", field, value, rule) on a bad value.
-  void validate() const;
+  /// The first rule broken, if any.
+  core::Violation validate() const;
 };
 
 /// Counters of a PoroelasticSequence (tests, benchmarks).

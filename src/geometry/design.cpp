@@ -11,7 +11,7 @@ namespace {
 
 using core::format_number;
 
-ValidationError check_profile1d(const Profile1D& p, const std::string& key, bool pores) {
+core::Violation check_profile1d(const Profile1D& p, const std::string& key, bool pores) {
   const std::string unit = pores ? "_mm" : "";
   const std::string what = pores ? "pore_" : "factor_";
   if (p.shape == Shape::kPiecewise) {
@@ -36,7 +36,7 @@ ValidationError check_profile1d(const Profile1D& p, const std::string& key, bool
 
 }  // namespace
 
-ValidationError validate(const Design& d) {
+core::Violation validate(const Design& d) {
   const auto& e = d.envelope;
   if (!(e.diameter_mm > 0.0 && e.diameter_mm <= 1000.0))
     return {"envelope.diameter_mm", format_number(e.diameter_mm), "must be in (0, 1000]"};

@@ -112,8 +112,7 @@ struct Design {
 
 /// The first rule a design breaks (empty when valid; keys are the design-file keys, e.g.
 /// "lattice.cell_mm"), in the project's one validation convention.
-using ValidationError = core::Violation;
-ValidationError validate(const Design& design);
+core::Violation validate(const Design& design);
 
 /// Names used in design files.
 /// Canonical text of every field that shapes the scaffold (not the name or description), for cache

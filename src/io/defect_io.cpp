@@ -107,12 +107,8 @@ nlohmann::json material_json(const SiteMaterial& m) {
 DefectSpec finish(const StrictDocument& doc) {
   DefectSpec s = read(doc);
   doc.finish();
-  try {
-    s.validate();
-  } catch (const core::InputError& e) {
-    // Consistency rules come from the spec; name the file they were read from.
-    throw core::InputError(doc.file(), e.key(), e.value(), e.rule());
-  }
+  // Consistency rules come from the spec; name the file they were read from.
+  if (const core::Violation v = s.validate(); !v.ok()) throw core::InputError(doc.file(), v.key, v.value, v.rule);
   return s;
 }
 }  // namespace

@@ -185,13 +185,22 @@ namespace {
 ClosureResult close_model(const Design& design, const ClosureOptions& options, double target);
 }  // namespace
 
+core::Violation ClosureOptions::validate() const {
+  core::FirstViolation check;
+  check.require(panels >= 8, "panels", panels, "must be >= 8");
+  check.require(tolerance > 0.0, "tolerance", tolerance, "must be > 0");
+  check.require(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
+  check.require(bound_samples >= 4, "bound_samples", bound_samples, "must be >= 4");
+  check.require(voxel_mm >= 0.0, "voxel_mm", voxel_mm, "must be >= 0 (0: no voxel check)");
+  check.require(voxel_tolerance > 0.0, "voxel_tolerance", voxel_tolerance, "must be > 0");
+  check.require(voxel_iterations >= 0, "voxel_iterations", voxel_iterations, "must be >= 0");
+  return check.result();
+}
+
 ClosureResult close(const Design& design, const ClosureOptions& options) {
-  if (options.panels < 8) throw std::invalid_argument("ClosureOptions.panels must be >= 8");
-  if (!(options.tolerance > 0.0)) throw std::invalid_argument("ClosureOptions.tolerance must be > 0");
-  if (options.max_iterations < 1) throw std::invalid_argument("ClosureOptions.max_iterations must be >= 1");
-  if (options.bound_samples < 4) throw std::invalid_argument("ClosureOptions.bound_samples must be >= 4");
-  if (options.voxel_mm < 0.0 || !(options.voxel_tolerance > 0.0) || options.voxel_iterations < 0)
-    throw std::invalid_argument("ClosureOptions: voxel_mm >= 0, voxel_tolerance > 0, voxel_iterations >= 0");
+  // Options are the caller's code, not user input: a broken rule is a programming error.
+  if (const core::Violation v = options.validate(); !v.ok())
+    throw std::invalid_argument("ClosureOptions: " + v.text());
   if (auto v = validate(design); !v.ok())
     throw std::invalid_argument("invalid design: " + v.key + " = " + v.value + ": " + v.rule);
   const double target = design.closure.target_porosity;

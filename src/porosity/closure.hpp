@@ -12,10 +12,11 @@
 #include "core/error.hpp"
 #include "geometry/design.hpp"
 #include "geometry/lattice.hpp"
+#include "core/violation.hpp"
 
 namespace fgs::porosity {
 
-/// Options of the closure (validated on entry; bad values throw std::invalid_argument).
+/// Options of the closure (close() refuses broken rules with std::invalid_argument).
 struct ClosureOptions {
   int panels = 256;              ///< quadrature panels per direction (4 Gauss points each), >= 8
   double tolerance = 1e-4;       ///< required |model porosity - target|
@@ -31,6 +32,8 @@ struct ClosureOptions {
   double voxel_mm = 0.0;
   double voxel_tolerance = 0.0025;  ///< allowed |voxel porosity - target| (0.25 percentage points)
   int voxel_iterations = 4;
+  /// The first rule broken, if any (keys: the member names).
+  core::Violation validate() const;
 };
 
 /// Outcome of a closure.

@@ -51,20 +51,18 @@ TEST(AbmOptions, JumpsPerDayRoundsDown) {
 
 TEST(AbmOptions, ValidationNamesTheKey) {
   AbmOptions o;
-  EXPECT_NO_THROW(o.validate());
+  EXPECT_TRUE(o.validate().ok());
   o.osteoblast_apoptosis = 1.5;
-  try {
-    o.validate();
-    FAIL() << "expected InputError";
-  } catch (const core::InputError& e) {
-    EXPECT_EQ(e.key(), "abm.osteoblast_apoptosis");
-  }
+  EXPECT_EQ(o.validate().key, "osteoblast_apoptosis");
+  EXPECT_EQ(o.validate().value, "1.5");
+  o.msc_apoptosis = 2;  // the first rule broken is reported
+  EXPECT_EQ(o.validate().key, "msc_apoptosis");
   o = AbmOptions{};
   o.seed_layer_spacing = 0;
-  EXPECT_THROW(o.validate(), core::InputError);
+  EXPECT_EQ(o.validate().key, "seed_layer_spacing");
   o = AbmOptions{};
   o.migration_speed_um_per_h = -1;
-  EXPECT_THROW(o.validate(), core::InputError);
+  EXPECT_EQ(o.validate().key, "migration_speed_um_per_h");
 }
 
 }  // namespace

@@ -110,12 +110,21 @@ TEST(Regeneration, ASolveThatDoesNotConvergeEndsTheRunWithAStatus) {
 
 TEST(Regeneration, OptionsAreValidatedByName) {
   auto o = tiny_options(1);
+  EXPECT_TRUE(o.validate().ok());
   o.moving_average_days = 0;
+  EXPECT_EQ(o.validate().key, "moving_average_days");
+  o = tiny_options(1);
+  o.poro.multigrid.smoother_degree = 0;  // nested options name their path
+  EXPECT_EQ(o.validate().key, "poro.multigrid.smoother_degree");
+  o = tiny_options(1);
+  o.abm.msc_apoptosis = -1;
+  EXPECT_EQ(o.validate().key, "abm.msc_apoptosis");
+  // The run refuses them with the same key.
   try {
-    o.validate();
+    (void)evaluate::run_regeneration(tiny_case(), o);
     FAIL();
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("moving_average_days"), std::string::npos);
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(e.key(), "abm.msc_apoptosis");
   }
 }
 

@@ -359,7 +359,7 @@ TEST(ElasticSolver, RejectsBadOptionsAndProblems) {
   EXPECT_THROW(ElasticSolver(p, o), core::InputError);
   o = SolverOptions{};
   o.smoother_degree = 0;
-  EXPECT_THROW(o.validate(), core::InputError);
+  EXPECT_EQ(o.validate().key, "smoother_degree");
   p.poisson[3] = 0.5f;
   EXPECT_THROW(ElasticSolver(p, SolverOptions{}), core::InputError);
   p.poisson[3] = 0.3f;

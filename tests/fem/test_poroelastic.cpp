@@ -338,7 +338,7 @@ TEST(PoroelasticOptions, EngineeringShearIsLargerAndInvalidOptionsThrow) {
   EXPECT_TRUE(larger);
   fem::PoroelasticOptions bad;
   bad.relative_tolerance = 0.0;
-  EXPECT_THROW(bad.validate(), core::InputError);
+  EXPECT_EQ(bad.validate().key, "relative_tolerance");
   bad = {};
   bad.max_iterations = 0;
   EXPECT_THROW(fem::solve_poroelastic(prob, bad), core::InputError);
