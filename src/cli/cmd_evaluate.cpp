@@ -151,12 +151,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   // 1. Inputs.
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
-  if (opt.days < 0 || opt.days > evaluate::Fidelity::kMaxHorizonDays)
-    throw core::InputError("", "--days", std::to_string(opt.days),
-                           "must be in [0, " + std::to_string(evaluate::Fidelity::kMaxHorizonDays) + "]");
-  if (opt.replicates < 1 || opt.replicates > 100)
-    throw core::InputError("", "--replicates", std::to_string(opt.replicates), "must be in [1, 100]");
-  fe_factor_for(spec, opt.element_mm);  // rejects a size the lattice cannot tile
+  // --days and --replicates are checked by their flags; the element size by the lattice it must tile.
+  fe_factor_for(spec, opt.element_mm);
   for (auto [option, list] : {std::pair{opt.snapshot_option, &opt.snapshot_days}, std::pair{opt.vti_option, &opt.vti_days}})
     if (option && option->count() > 0)
       for (int d : *list)
@@ -175,6 +171,11 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   ro.poro.velocity = opt.velocity == "seepage" ? fem::FluidVelocity::kSeepage : fem::FluidVelocity::kDarcyFlux;
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
+  // The options own their rules; a broken one is named by the flag that set it.
+  if (const core::Violation v = ro.validate(); !v.ok()) {
+    const std::string flag = v.key == "horizon_days" ? "--days" : v.key == "fe_element_mm" ? "--element-mm" : v.key;
+    throw core::InputError("", flag, v.value, v.rule);
+  }
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_evaluation(design, spec, ro.fidelity, opt.checkpoint_every > 0,
@@ -379,7 +380,7 @@ const bool registered = register_command(
        app.add_option("--replicates", opt->replicates, "seeds to run (seed, seed+1, ...)")
            ->check(integer_in("--replicates", 1, 100))->capture_default_str();
        app.add_option("--element-mm", opt->element_mm, "FE element edge [mm] (lattice multiple)")
-           ->check(number_in("--element-mm", 0.0, 100.0, true))->capture_default_str();
+           ->check(finite_number("--element-mm"))->capture_default_str();
        opt->snapshot_option = app.add_option("--snapshot-days", opt->snapshot_days, "days of the tissue maps")
                                ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--strain", opt->strain, "octahedral shear strain definition")

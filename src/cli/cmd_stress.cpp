@@ -50,11 +50,15 @@ nlohmann::json report_json(const defect::StressReport& r) {
 
 int run_stress(const CommonOptions& common, const StressOptions& opt) {
   // 1. Inputs.
+  fem::SolverOptions solver;
+  solver.relative_tolerance = opt.tolerance;
+  solver.threads = common.threads;
+  if (opt.jacobi) solver.preconditioner = fem::Preconditioner::kJacobi;
+  if (const core::Violation v = solver.validate(); !v.ok())  // the solver owns the tolerance's rule
+    throw core::InputError("", v.key == "relative_tolerance" ? "--tolerance" : v.key, v.value, v.rule);
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
   const int k = fe_factor_for(spec, opt.element_mm);
-  if (!(opt.tolerance > 0 && opt.tolerance < 1))
-    throw core::InputError("", "--tolerance", io::format_number(opt.tolerance), "must be in (0, 1)");
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_stress(design, spec, k), core::memory_limit_bytes(), files);
@@ -68,10 +72,6 @@ int run_stress(const CommonOptions& common, const StressOptions& opt) {
   // 4–6. Properties, solve, report.
   progress(common, "stress " + design.name + ": elastic solve at " +
                        io::format_number(k * spec.mesh.lattice_mm) + " mm elements");
-  fem::SolverOptions solver;
-  solver.relative_tolerance = opt.tolerance;
-  solver.threads = common.threads;
-  if (opt.jacobi) solver.preconditioner = fem::Preconditioner::kJacobi;
   const auto props = evaluate::day0_properties(c.model, k);
   const evaluate::StressAnalysis a = evaluate::analyse_stress(c.model, props, k, solver);
   if (a.solution.status != core::SolveStatus::kConverged)
@@ -151,9 +151,9 @@ const bool registered = register_command(
        auto opt = std::make_shared<StressOptions>();
        app.add_option("--defect", opt->defect, "defect file")->capture_default_str();
        app.add_option("--element-mm", opt->element_mm, "FE element edge [mm] (default: the defect file's)")
-           ->check(number_in("--element-mm", 0.0, 100.0));
+           ->check(finite_number("--element-mm"));
        app.add_option("--tolerance", opt->tolerance, "PCG relative tolerance")
-           ->check(number_in("--tolerance", 0.0, 1.0, true))->capture_default_str();
+           ->check(finite_number("--tolerance"))->capture_default_str();
        app.add_flag("--jacobi", opt->jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
        app.add_flag("--no-vti", opt->no_vti, "skip the .vti field file");
        return [opt](const CommonOptions& common) { return run_stress(common, *opt); };

@@ -30,6 +30,16 @@ inline CLI::Validator number_in(const std::string& option, double min, double ma
       "NUMBER");
 }
 
+/// A finite number; its rule is checked where its options struct is validated.
+inline CLI::Validator finite_number(const std::string& option) {
+  return CLI::Validator(
+      [=](std::string& text) {
+        core::parse_finite_option(option, text);
+        return std::string();
+      },
+      "NUMBER");
+}
+
 inline CLI::Validator one_of(const std::string& option, const std::vector<std::string>& choices) {
   std::string names;
   for (const auto& c : choices) names += (names.empty() ? "" : "|") + c;

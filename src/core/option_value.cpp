@@ -46,6 +46,17 @@ double parse_number_option(const std::string& option, const std::string& text, d
   return value;
 }
 
+double parse_finite_option(const std::string& option, const std::string& text) {
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  if (first != last && *first == '+') ++first;
+  double value = 0;
+  const auto [end, ec] = std::from_chars(first, last, value);
+  if (text.empty() || ec != std::errc() || end != last || !std::isfinite(value))
+    throw InputError("", option, text.empty() ? "\"\"" : text, "must be a finite number");
+  return value;
+}
+
 void check_choice_option(const std::string& option, const std::string& text,
                          const std::vector<std::string>& choices) {
   std::string list;

@@ -16,6 +16,9 @@ std::int64_t parse_integer_option(const std::string& option, const std::string& 
 double parse_number_option(const std::string& option, const std::string& text, double min, double max,
                            bool min_exclusive = false);
 
+/// `text` as a finite number, for an option whose rule its options struct owns. Throws InputError.
+double parse_finite_option(const std::string& option, const std::string& text);
+
 /// `text` must be one of `choices`; throws InputError listing them.
 void check_choice_option(const std::string& option, const std::string& text,
                          const std::vector<std::string>& choices);
