@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "../support/journal.hpp"
 #include "cli_test_util.hpp"
 
 namespace {
@@ -24,21 +25,10 @@ std::string pareto_args(const fs::path& out, const std::string& extra = "") {
          (extra.empty() ? "" : " " + extra);
 }
 
-/// Complete lines of a journal, and whether every key among them is there once.
+/// Complete records of a journal, and whether every key among them is there once.
 std::pair<std::size_t, bool> journal_lines(const fs::path& cache) {
-  const std::string text = fs::exists(cache) ? read_text(cache) : "";
-  std::size_t lines = 0;
-  std::set<std::string> keys;
-  bool unique = true;
-  std::size_t start = 0;
-  for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
-    const std::string line = text.substr(start, end - start);
-    const auto a = line.find('\t'), b = line.find('\t', a + 1);
-    if (a == std::string::npos || b == std::string::npos) continue;
-    ++lines;
-    unique = keys.insert(line.substr(a + 1, b - a - 1)).second && unique;
-  }
-  return {lines, unique};
+  const JournalCount c = count_journal(cache);
+  return {c.records, c.unique()};
 }
 
 /// Wait (bounded) until the journal holds `records` complete lines or the child ends.

@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "../support/journal.hpp"
 #include "io/csv.hpp"
 #include "io/run_folder.hpp"
 
@@ -50,23 +51,10 @@ int shell(const std::string& cmd, const fs::path& log) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-/// Complete records of a journal (lines ending in '\n') and the distinct keys among them.
+/// Complete records of a journal and the distinct keys among them.
 std::pair<std::size_t, std::size_t> journal_records(const fs::path& cache) {
-  std::ifstream in(cache, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  const std::string text = s.str();
-  std::size_t records = 0;
-  std::set<std::string> keys;
-  std::size_t start = 0;
-  for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
-    const std::string line = text.substr(start, end - start);
-    const auto tab1 = line.find('\t'), tab2 = line.find('\t', tab1 + 1);
-    if (tab1 == std::string::npos || tab2 == std::string::npos) continue;
-    ++records;
-    keys.insert(line.substr(tab1 + 1, tab2 - tab1 - 1));
-  }
-  return {records, keys.size()};
+  const fgs::test::JournalCount c = fgs::test::count_journal(cache);
+  return {c.records, c.keys};
 }
 
 /// history.csv without its time_s and cached columns (wall times differ from run to run; a resumed
