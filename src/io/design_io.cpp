@@ -18,8 +18,6 @@ E enum_of(const std::string& s, const std::vector<std::string>& names) {
   return E(0);
 }
 
-const Range kPositive{0.0, 1e300, true};
-
 void reject_if(const StrictTable& t, const std::string& key, const std::string& rule) {
   if (t.has(key)) t.fail(key, "", rule);
 }
@@ -34,17 +32,17 @@ Profile1D read_profile1d(const StrictTable& t, bool pores, bool axial_mode_key, 
   if (p.shape == Shape::kPiecewise) {
     reject_if(t, start, "not used with shape = \"piecewise\" (give s and " + arr + ")");
     reject_if(t, end, "not used with shape = \"piecewise\" (give s and " + arr + ")");
-    p.s = t.numbers("s", 2, 1000, {0.0, 1.0});
-    p.values = t.numbers(arr, 2, 1000, kPositive);
+    p.s = t.numbers("s", 2, 1000);
+    p.values = t.numbers(arr, 2, 1000);
     p.start = p.values.front();
     p.end = p.values.back();
   } else {
     reject_if(t, "s", "only used with shape = \"piecewise\"");
     reject_if(t, arr, "only used with shape = \"piecewise\"");
-    p.start = t.number(start, kPositive);
-    p.end = t.number(end, kPositive);
+    p.start = t.number(start);
+    p.end = t.number(end);
   }
-  if (p.shape == Shape::kPower) p.exponent = t.number("exponent", {0.0, 20.0, true});
+  if (p.shape == Shape::kPower) p.exponent = t.number("exponent");
   else reject_if(t, "exponent", "only used with shape = \"power\"");
   return p;
 }
@@ -65,34 +63,34 @@ Design read_design(const StrictTable& root) {
   d.description = root.string_or("description", "");
 
   const StrictTable env = root.table("envelope");
-  d.envelope.diameter_mm = env.number("diameter_mm", kPositive);
-  d.envelope.height_mm = env.number("height_mm", kPositive);
-  d.envelope.inner_diameter_mm = env.number_or("inner_diameter_mm", 0.0, {0.0, 1e300});
+  d.envelope.diameter_mm = env.number("diameter_mm");
+  d.envelope.height_mm = env.number("height_mm");
+  d.envelope.inner_diameter_mm = env.number_or("inner_diameter_mm", d.envelope.inner_diameter_mm);
 
   const StrictTable lat = root.table("lattice");
   d.lattice.type = enum_of<LatticeType>(lat.string("type", names_lattice_type()), names_lattice_type());
   d.lattice.grading = enum_of<Grading>(lat.string("grading", names_grading()), names_grading());
   const bool cubic = d.lattice.type == LatticeType::kCubicSquare || d.lattice.type == LatticeType::kCubicRound;
   if (d.lattice.grading == Grading::kStrut) {
-    d.lattice.cell_mm = lat.number("cell_mm", kPositive);
+    d.lattice.cell_mm = lat.number("cell_mm");
     reject_if(lat, "strut_ratio", "only used with grading = \"cell\"");
     reject_if(lat, "level", "only used with grading = \"cell\"");
   } else {
     reject_if(lat, "cell_mm", "only used with grading = \"strut\" (the cell size follows the profile)");
     if (cubic) {
-      d.lattice.strut_ratio = lat.number("strut_ratio", {0.0, 1.0, true});
+      d.lattice.strut_ratio = lat.number("strut_ratio");
       reject_if(lat, "level", "only used with the gyroid and Schwarz-P lattices");
     } else {
-      d.lattice.level = lat.number("level", {-1.2, 1.2});
+      d.lattice.level = lat.number("level");
       reject_if(lat, "strut_ratio", "only used with the cubic lattices");
     }
   }
 
   const StrictTable prof = root.table("profile");
   d.profile.family = enum_of<ProfileFamily>(prof.string("family", names_profile_family()), names_profile_family());
-  d.profile.scale = prof.number_or("scale", 1.0, kPositive);
+  d.profile.scale = prof.number_or("scale", d.profile.scale);
   const auto fam = d.profile.family;
-  if (fam == ProfileFamily::kUniform) d.profile.pore_mm = prof.number("pore_mm", kPositive);
+  if (fam == ProfileFamily::kUniform) d.profile.pore_mm = prof.number("pore_mm");
   else reject_if(prof, "pore_mm", "only used with family = \"uniform\"");
   const bool axial = fam == ProfileFamily::kAxial || fam == ProfileFamily::kAxialRadial;
   const bool radial = fam == ProfileFamily::kRadial || fam == ProfileFamily::kAxialRadial;
@@ -103,11 +101,12 @@ Design read_design(const StrictTable& root) {
 
   const StrictTable clo = root.table("closure");
   d.closure.variable = enum_of<ClosureVariable>(clo.string("variable", names_closure_variable()), names_closure_variable());
-  d.closure.target_porosity = clo.number_or("target_porosity", 0.45, {0.0, 1.0, true});
-  d.closure.min_pore_mm = clo.number_or("min_pore_mm", 0.3, {0.0, 100.0});
-  d.closure.min_strut_mm = clo.number_or("min_strut_mm", 0.3, {0.0, 100.0});
-  d.closure.model_offset = clo.number_or("model_offset", 0.0, {-0.05, 0.05});
+  d.closure.target_porosity = clo.number_or("target_porosity", d.closure.target_porosity);
+  d.closure.min_pore_mm = clo.number_or("min_pore_mm", d.closure.min_pore_mm);
+  d.closure.min_strut_mm = clo.number_or("min_strut_mm", d.closure.min_strut_mm);
+  d.closure.model_offset = clo.number_or("model_offset", d.closure.model_offset);
 
+  // Defaults and rules are geometry::Design's and geometry::validate's; the reader checks types.
   if (const auto v = validate(d); !v.ok()) root.fail(v.key, v.value, v.rule);
   return d;
 }

@@ -120,9 +120,11 @@ study::Study parse_study(const std::string& text, const std::string& name, const
   if (design.has("radial_shape"))
     s.base.profile.radial.shape =
         enum_from<geometry::Shape>(design, "radial_shape", geometry::names_shape());
-  s.base.closure.target_porosity =
-      design.number_or("target_porosity", s.base.closure.target_porosity, {0.0, 1.0, true});
-  s.closure_panels = static_cast<int>(design.integer_or("closure_panels", 64, {8, 4096}));
+  s.base.closure.target_porosity = design.number_or("target_porosity", s.base.closure.target_porosity);
+  s.closure_panels = design.int_or("closure_panels", s.closure_panels);
+  fail_on(design, study::closure_panels_violation(s.closure_panels));
+  if (auto v = geometry::validate(s.base); !v.ok() && v.key == "closure.target_porosity")
+    design.fail("target_porosity", v.value, v.rule);  // the rule is the design's, the key the study's
   if (auto v = geometry::validate(s.base); !v.ok())
     design.fail("base", s.base_path.string(),
                 "the design with the study's overrides is valid (" + v.key + ": " + v.value + ": " +

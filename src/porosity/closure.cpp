@@ -187,7 +187,8 @@ ClosureResult close_model(const Design& design, const ClosureOptions& options, d
 
 core::Violation ClosureOptions::validate() const {
   core::FirstViolation check;
-  check.require(panels >= 8, "panels", panels, "must be >= 8");
+  // Cost grows with panels^2 (4 Gauss points each way per panel); 4096 is far past convergence.
+  check.require(panels >= 8 && panels <= 4096, "panels", panels, "must be in [8, 4096]");
   check.require(tolerance > 0.0, "tolerance", tolerance, "must be > 0");
   check.require(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
   check.require(bound_samples >= 4, "bound_samples", bound_samples, "must be >= 4");

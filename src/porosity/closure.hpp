@@ -18,7 +18,7 @@ namespace fgs::porosity {
 
 /// Options of the closure (close() refuses broken rules with std::invalid_argument).
 struct ClosureOptions {
-  int panels = 256;              ///< quadrature panels per direction (4 Gauss points each), >= 8
+  int panels = 256;              ///< quadrature panels per direction (4 Gauss points each), [8, 4096]
   double tolerance = 1e-4;       ///< required |model porosity - target|
   int max_iterations = 100;      ///< Ceres iterations, >= 1
   int bound_samples = 100;       ///< samples of the variable when locating the feasible interval

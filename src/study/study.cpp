@@ -5,6 +5,7 @@
 
 #include "core/format.hpp"
 #include "objectives/objective.hpp"
+#include "porosity/closure.hpp"
 
 namespace fgs::study {
 
@@ -170,6 +171,14 @@ std::string objective_rule(const std::string& name) {
   std::string all;
   for (const auto& n : objectives::objective_names()) all += (all.empty() ? "" : ", ") + n;
   return "a registered objective (" + all + ")";
+}
+
+core::Violation closure_panels_violation(int panels) {
+  porosity::ClosureOptions options;
+  options.panels = panels;
+  core::Violation v = options.validate();
+  if (!v.ok() && v.key == "panels") v.key = "closure_panels";
+  return v;
 }
 
 std::string lattice_rule(const Fidelity& f, const defect::DefectSpec& defect) {

@@ -97,6 +97,8 @@ Study with_seeds_from(Study study, std::uint64_t first);
 std::vector<double> variable_values(const Study& study, const geometry::Design& design);
 /// Empty if `name` is a registered objective, else the rule naming the registered ones.
 std::string objective_rule(const std::string& name);
+/// The rule `closure_panels` breaks as porosity::ClosureOptions::panels, if any (its owner).
+core::Violation closure_panels_violation(int panels);
 /// Empty if the fidelity's lattice matches the defect's, else the rule (the FE grid is built from the
 /// defect's lattice).
 std::string lattice_rule(const Fidelity& fidelity, const defect::DefectSpec& defect);
