@@ -125,7 +125,9 @@ void kill_and_resume(const std::string& fault, std::size_t kept) {
   ASSERT_EQ(killed.signal, SIGKILL) << fault << ": " << killed.exit_code << " " << killed.err;
   EXPECT_FALSE(fs::exists(run / "pareto.csv")) << fault << ": a killed study left a run folder";
   const auto [left, unique] = journal_lines(cache);
-  if (kept > 0) EXPECT_EQ(left, kept) << fault;
+  if (kept > 0) {
+    EXPECT_EQ(left, kept) << fault;
+  }
   EXPECT_TRUE(unique) << fault;
   const Result r = run_exe(pareto_args(run), dir / "stderr2.txt");
   ASSERT_EQ(r.exit_code, 0) << fault << ": " << r.err;
