@@ -631,9 +631,13 @@ void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::v
   };
   // The two blocks are independent. The pressure factor's triangular solves are sequential and the
   // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block
-  // goes on its own thread beside the cycle (same numbers either way).
+  // goes on its own thread beside the cycle (same numbers either way). Not inside a parallel region:
+  // there (a study evaluating candidates side by side) the other candidates hold the cores, and with
+  // the side thread two runs of the same study gave different numbers at the same point, without it
+  // the same (bench/search/README.md, "Determinism"); the cause is not found.
   std::thread side;
-  if (np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1) side = std::thread(pressure);
+  if (np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel())
+    side = std::thread(pressure);
   if (P.mg) {
     expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
     P.mg->apply_preconditioner(work_u, work_y);
