@@ -123,12 +123,13 @@ study::Study parse_study(const std::string& text, const std::string& name, const
   s.base.closure.target_porosity = design.number_or("target_porosity", s.base.closure.target_porosity);
   s.closure_panels = design.int_or("closure_panels", s.closure_panels);
   fail_on(design, study::closure_panels_violation(s.closure_panels));
-  if (auto v = geometry::validate(s.base); !v.ok() && v.key == "closure.target_porosity")
-    design.fail("target_porosity", v.value, v.rule);  // the rule is the design's, the key the study's
-  if (auto v = geometry::validate(s.base); !v.ok())
+  if (const core::Violation v = geometry::validate(s.base); !v.ok()) {
+    if (v.key == "closure.target_porosity")  // the rule is the design's, the key the study's
+      design.fail("target_porosity", v.value, v.rule);
     design.fail("base", s.base_path.string(),
                 "the design with the study's overrides is valid (" + v.key + ": " + v.value + ": " +
                     v.rule + ")");
+  }
 
   for (const StrictTable& t : root.tables("variables")) {
     study::Variable v;
