@@ -172,10 +172,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
   // The options own their rules; a broken one is named by the flag that set it.
-  if (const core::Violation v = ro.validate(); !v.ok()) {
-    const std::string flag = v.key == "horizon_days" ? "--days" : v.key == "fe_element_mm" ? "--element-mm" : v.key;
-    throw core::InputError("", flag, v.value, v.rule);
-  }
+  throw_as_flag(ro.validate(), {{"horizon_days", "--days"}, {"fe_element_mm", "--element-mm"}});
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_evaluation(design, spec, ro.fidelity, opt.checkpoint_every > 0,

@@ -54,8 +54,7 @@ int run_stress(const CommonOptions& common, const StressOptions& opt) {
   solver.relative_tolerance = opt.tolerance;
   solver.threads = common.threads;
   if (opt.jacobi) solver.preconditioner = fem::Preconditioner::kJacobi;
-  if (const core::Violation v = solver.validate(); !v.ok())  // the solver owns the tolerance's rule
-    throw core::InputError("", v.key == "relative_tolerance" ? "--tolerance" : v.key, v.value, v.rule);
+  throw_as_flag(solver.validate(), {{"relative_tolerance", "--tolerance"}});  // the solver owns its rule
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
   const int k = fe_factor_for(spec, opt.element_mm);

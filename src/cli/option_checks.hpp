@@ -5,10 +5,12 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "core/option_value.hpp"
+#include "core/violation.hpp"
 
 namespace fgs::cli {
 
@@ -38,6 +40,14 @@ inline CLI::Validator finite_number(const std::string& option) {
         return std::string();
       },
       "NUMBER");
+}
+
+/// Throws an options struct's violation `v` (if any) as an error of the flag that set the field:
+/// `flags` maps member keys to flag names; other keys are shown as they are.
+inline void throw_as_flag(const core::Violation& v, const std::map<std::string, std::string>& flags) {
+  if (v.ok()) return;
+  const auto f = flags.find(v.key);
+  throw core::InputError("", f != flags.end() ? f->second : v.key, v.value, v.rule);
 }
 
 inline CLI::Validator one_of(const std::string& option, const std::vector<std::string>& choices) {
