@@ -2,7 +2,6 @@
 
 #include <omp.h>
 
-#include <Eigen/CholmodSupport>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <algorithm>
@@ -14,6 +13,7 @@
 #include <tuple>
 
 #include "core/blas_threads.hpp"
+#include "fem/cholmod_analysis.hpp"
 #include "fem/hex8.hpp"
 #include "fem/target_clones.hpp"
 
@@ -1016,7 +1016,8 @@ struct ElasticSolver::Impl {
       coarse = std::make_unique<Cholmod>();
       coarse->setMode(Eigen::CholmodSimplicialLLt);
       coarse->cholmod().print = 0;  // a failed try is expected and retried: no warning on stderr
-      coarse->compute(a);
+      analyse_pattern(*coarse, a);
+      coarse->factorize(a);
       coarse_ok = coarse->info() == Eigen::Success;
       if (coarse_ok) break;
     }
@@ -1091,7 +1092,8 @@ struct ElasticSolver::Impl {
     blk = std::make_unique<Cholmod>();
     blk->setMode(Eigen::CholmodSupernodalLLt);
     core::use_single_threaded_blas();
-    blk->compute(a);
+    analyse_pattern(*blk, a);
+    blk->factorize(a);
     if (blk->info() != Eigen::Success) {
       blk.reset();
       blk_dofs.clear(), blk_index.clear(), blk_elems.clear();

@@ -1,11 +1,11 @@
 #include "fem/poroelastic.hpp"
 
 #include "core/blas_threads.hpp"
+#include "fem/cholmod_analysis.hpp"
 #include "fem/elastic_solver.hpp"
 #include "fem/hex8.hpp"
 #include "fem/target_clones.hpp"
 
-#include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -556,7 +556,7 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
     if (!same) {
       P.pchol = std::make_unique<Cholmod>();
       P.pchol->setMode(Eigen::CholmodSupernodalLLt);
-      P.pchol->analyzePattern(m);
+      analyse_pattern(*P.pchol, m);
       P.outer.assign(op, op + m.outerSize() + 1);
       P.inner.assign(ip, ip + m.nonZeros());
       ++P.analyses;
@@ -632,9 +632,7 @@ void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::v
   // The two blocks are independent. The pressure factor's triangular solves are sequential and the
   // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block
   // goes on its own thread beside the cycle (same numbers either way). Not inside a parallel region:
-  // there (a study evaluating candidates side by side) the other candidates hold the cores, and with
-  // the side thread two runs of the same study gave different numbers at the same point, without it
-  // the same (bench/search/README.md, "Determinism"); the cause is not found.
+  // there (a study evaluating candidates side by side) the other candidates hold the cores.
   std::thread side;
   if (np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel())
     side = std::thread(pressure);
