@@ -165,8 +165,8 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
     }
   };
   const evaluate::Fidelity at_search = study.fidelity.fidelity;
-  const study::DesignEvaluator evaluator = [&](const geometry::Design& d, const evaluate::Fidelity& f) {
-    evaluate::Evaluation e = coupled(d, f);
+  const study::DesignEvaluator evaluator = [&](const porosity::ClosureResult& c, const evaluate::Fidelity& f) {
+    evaluate::Evaluation e = coupled(c, f);
     count(f.horizon_days == at_search.horizon_days && f.fe_element_mm == at_search.fe_element_mm);
     return e;
   };

@@ -5,14 +5,22 @@
 
 namespace fgs::evaluate {
 
+porosity::ClosureOptions case_closure_options(const defect::DefectSpec& defect) {
+  porosity::ClosureOptions o;
+  o.voxel_mm = defect.mesh.lattice_mm;
+  return o;
+}
+
 ScaffoldCase build_case(const geometry::Design& design, const defect::DefectSpec& defect) {
-  ScaffoldCase c;
   const auto invalid = geometry::validate(design);
   if (!invalid.ok()) throw core::InputError("design", invalid.key, "", invalid.rule);
-  // Close with the voxel check at the lattice spacing, so the placed scaffold meets the target.
-  porosity::ClosureOptions closure_options;
-  closure_options.voxel_mm = defect.mesh.lattice_mm;
-  c.closure = porosity::close(design, closure_options);
+  return build_case(porosity::close(design, case_closure_options(defect)), defect);
+}
+
+ScaffoldCase build_case(const porosity::ClosureResult& closure, const defect::DefectSpec& defect) {
+  ScaffoldCase c;
+  c.closure = closure;
+  const geometry::Design& design = closure.design;
   if (c.closure.status != core::SolveStatus::kConverged) {
     c.infeasible_reason = c.closure.status == core::SolveStatus::kInfeasible
                               ? c.closure.infeasible_key + ": " + c.closure.infeasible_rule

@@ -16,9 +16,18 @@ struct ScaffoldCase {
   double voxel_porosity = 0;        ///< pore / (pore + scaffold) sites of the placed scaffold
 };
 
-/// Close the design's porosity and build the defect lattice with the scaffold voxelised into it.
+/// The closure build_case(design, defect) runs: the owner's quadrature, with the voxel check at the
+/// defect's lattice spacing so the placed scaffold meets the target.
+porosity::ClosureOptions case_closure_options(const defect::DefectSpec& defect);
+
+/// Close the design's porosity (case_closure_options) and build the case from that closure.
 /// Throws core::InputError for an invalid design or defect; an infeasible closure returns
 /// feasible = false (no lattice is built).
 ScaffoldCase build_case(const geometry::Design& design, const defect::DefectSpec& defect);
+
+/// Build the case from a closure already solved (a study's candidate is closed once, and the same
+/// closure serves its cache key, its evaluations and its outputs). The design in `closure` must be
+/// valid; an unconverged closure returns feasible = false with its reason.
+ScaffoldCase build_case(const porosity::ClosureResult& closure, const defect::DefectSpec& defect);
 
 }  // namespace fgs::evaluate

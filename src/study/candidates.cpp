@@ -13,11 +13,11 @@
 namespace fgs::study {
 
 DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec) {
-  return [&spec](const geometry::Design& design, const evaluate::Fidelity& fidelity) {
+  return [&spec](const porosity::ClosureResult& closure, const evaluate::Fidelity& fidelity) {
     evaluate::Evaluation e;
     evaluate::ScaffoldCase c;
     try {
-      c = evaluate::build_case(design, spec);
+      c = evaluate::build_case(closure, spec);
     } catch (const core::InputError& error) {
       e.feasible = false;
       e.infeasible_reason = error.what();
@@ -37,23 +37,29 @@ DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec) {
   };
 }
 
-Candidate solve_candidate(const geometry::Design& design, int panels) {
+porosity::ClosureOptions candidate_closure_options(const Study& study) {
+  porosity::ClosureOptions o = evaluate::case_closure_options(study.defect);
+  o.panels = study.closure_panels;
+  return o;
+}
+
+Candidate solve_candidate(const geometry::Design& design, const porosity::ClosureOptions& options) {
   Candidate c;
   if (auto v = geometry::validate(design); !v.ok()) {
     c.reason = v.key + ": " + v.value + ": " + v.rule;
     return c;
   }
-  porosity::ClosureOptions closure;
-  closure.panels = panels;
-  const porosity::ClosureResult r = porosity::close(design, closure);
-  if (r.status != core::SolveStatus::kConverged) {
-    c.reason = "porosity closure " + std::string(core::to_string(r.status)) +
-               (r.infeasible_key.empty() ? "" : ": " + r.infeasible_key + ": " + r.infeasible_rule);
+  auto r = std::make_shared<porosity::ClosureResult>(porosity::close(design, options));
+  if (r->status != core::SolveStatus::kConverged) {
+    c.reason = "porosity closure " + std::string(core::to_string(r->status)) +
+               (r->infeasible_key.empty() ? "" : ": " + r->infeasible_key + ": " + r->infeasible_rule);
     return c;
   }
+  std::vector<std::uint8_t>().swap(r->voxel_labels);  // 13 M sites at 0.1 mm; the memo keeps every candidate
   c.ok = true;
-  c.solved = r.design;
-  c.model_porosity = r.model_porosity;
+  c.solved = r->design;
+  c.model_porosity = r->model_porosity;
+  c.closure = std::move(r);
   return c;
 }
 
@@ -83,7 +89,7 @@ Candidate CandidateMemo::get(std::span<const double> x) {
     std::lock_guard lock(mutex_);
     if (auto it = map_.find(key); it != map_.end()) return it->second;
   }
-  Candidate c = solve_candidate(apply_variables(study_, x), study_.closure_panels);
+  Candidate c = solve_candidate(apply_variables(study_, x), candidate_closure_options(study_));
   std::lock_guard lock(mutex_);
   map_.emplace(key, c);
   return c;
@@ -155,7 +161,7 @@ search::Outcome evaluate_candidate(const Study& study, const ResolvedObjectives&
   for (auto seed : f.seeds) {
     evaluate::Fidelity fd = f.fidelity;
     fd.seed = seed;
-    const evaluate::Evaluation e = evaluator(c.solved, fd);
+    const evaluate::Evaluation e = evaluator(*c.closure, fd);
     if (!e.feasible) {
       out.ok = false;
       out.reason = e.infeasible_reason.empty() ? "evaluation infeasible" : e.infeasible_reason;

@@ -1,25 +1,30 @@
 #pragma once
-/// A study's candidates: each point x is closed for the target porosity once (memoised, reused for its
-/// cache key, its evaluation and its outputs), evaluated at a fidelity over the fidelity's seeds, and
-/// turned into the objectives (minimised form) and scaled constraints the search sees.
+/// A study's candidates: each point x is closed for the target porosity once (memoised; the one
+/// closure serves its admissibility, its cache key, the case builder of every seed's evaluation and
+/// its outputs), evaluated at a fidelity over the fidelity's seeds, and turned into the objectives
+/// (minimised form) and scaled constraints the search sees.
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "objectives/objective.hpp"
+#include "porosity/closure.hpp"
 #include "search/problem.hpp"
 #include "study/study.hpp"
 
 namespace fgs::study {
 
-/// Evaluates one (solved) design at one fidelity: the coupled model, or a stand-in in tests.
+/// Evaluates one closed design (its converged closure) at one fidelity: the coupled model, or a
+/// stand-in in tests.
 using DesignEvaluator =
-    std::function<evaluate::Evaluation(const geometry::Design&, const evaluate::Fidelity&)>;
+    std::function<evaluate::Evaluation(const porosity::ClosureResult&, const evaluate::Fidelity&)>;
 
-/// The coupled evaluator for one defect: build the case (lattice of the solved design in the defect),
+/// The coupled evaluator for one defect: build the case from the closure (the solved design's lattice
+/// in the defect; no second closure),
 /// run FE + regeneration at the fidelity on one thread (candidates run concurrently), no checkpoints.
 /// A design that cannot be built, or a day loop that reports a solver failure, gives an infeasible
 /// evaluation with the reason. `spec` must outlive the evaluator.
@@ -31,10 +36,17 @@ struct Candidate {
   std::string reason;        ///< why the closure failed (ok = false)
   geometry::Design solved;   ///< the closed design (ok = true)
   double model_porosity = 0;
+  /// The closure (ok = true), shared by every copy of the candidate; without its voxel labels
+  /// (the case builder voxelises the scaffold into the defect's own grid).
+  std::shared_ptr<const porosity::ClosureResult> closure;
 };
 
-/// Validate and close `design` for its target porosity with `panels` quadrature panels.
-Candidate solve_candidate(const geometry::Design& design, int panels);
+/// The closure of a study's candidates: the study's quadrature panels, and the voxel check at the
+/// defect's lattice spacing (the study's fidelities all share it), as the case builder needs.
+porosity::ClosureOptions candidate_closure_options(const Study& study);
+
+/// Validate and close `design` for its target porosity.
+Candidate solve_candidate(const geometry::Design& design, const porosity::ClosureOptions& options);
 
 /// The study's objectives and constraints resolved to registry entries once.
 struct ResolvedObjectives {

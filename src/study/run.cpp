@@ -82,7 +82,7 @@ search::Outcome serve_request(const Study& study, const ResolvedObjectives& reso
   const geometry::Design design = request.reference >= 0
                                       ? study.references.at(request.reference).design
                                       : apply_variables(study, request.x);
-  return evaluate_candidate(study, resolved, solve_candidate(design, study.closure_panels), f, evaluator);
+  return evaluate_candidate(study, resolved, solve_candidate(design, candidate_closure_options(study)), f, evaluator);
 }
 
 StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
@@ -179,7 +179,7 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
   // candidates; evaluated concurrently).
   auto reference_outcome = [&](std::size_t k, int level) {
     const Fidelity& f = level == 1 ? *study.final_fidelity : study.fidelity;
-    const Candidate c = solve_candidate(study.references[k].design, study.closure_panels);
+    const Candidate c = solve_candidate(study.references[k].design, candidate_closure_options(study));
     const std::string key = study_cache_key(study, c.ok ? &c.solved : nullptr, {}, f);
     if (auto hit = cache.find(key)) return *hit;
     search::Outcome out =

@@ -45,7 +45,9 @@ bool wait_for_records(const fs::path& cache, std::size_t records, Child& child) 
 fs::path reference() {
   const fs::path out = fs::path(FGS_BINARY_DIR) / kSuite / "reference" / "run";
   BuildLock lock(out.parent_path() / ".lock");
-  if (!fs::exists(out / "pareto.csv")) {
+  // Made again when the executable is newer (a build folder kept across changes of the numbers).
+  if (!fs::exists(out / "pareto.csv") || fs::last_write_time(FGS_EXE) > fs::last_write_time(out / "pareto.csv")) {
+    fs::remove_all(out);
     fs::remove(out.string() + ".cache");
     const Result r = run_exe(pareto_args(out), out.parent_path() / "stderr.txt");
     EXPECT_EQ(r.exit_code, 0) << r.err;

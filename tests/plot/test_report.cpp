@@ -163,7 +163,8 @@ Browser check_in_browser(const fs::path& dir, int report_figures, const std::str
   if (chromium().empty()) GTEST_SKIP() << "chromium not installed (Debian package chromium)"
 
 /// Cheap analytic stand-in for the evaluator: larger pores give more ingrowth and more stress.
-evaluate::Evaluation stand_in(const geometry::Design& d, const evaluate::Fidelity& f) {
+evaluate::Evaluation stand_in(const porosity::ClosureResult& c, const evaluate::Fidelity& f) {
+  const geometry::Design& d = c.design;
   evaluate::Evaluation e;
   e.horizon_days = f.horizon_days;
   const double a = d.profile.axial.start, b = d.profile.axial.end, r = d.profile.radial.end;

@@ -64,9 +64,9 @@ TEST(StudyRun, ParetoRunWritesOutputsAndResumesFromCache) {
   full.fidelity.fe_element_mm = 0.5;
   s.final_fidelity = full;
   std::atomic<long> calls{0};
-  const study::DesignEvaluator evaluator = [&calls](const geometry::Design& d,
+  const study::DesignEvaluator evaluator = [&calls](const porosity::ClosureResult& c,
                                                  const evaluate::Fidelity& f) {
-    return stand_in(d, f, &calls);
+    return stand_in(c.design, f, &calls);
   };
   const fs::path out = fs::path(FGS_BINARY_DIR) / "test-study-io" / "run";
   fs::remove_all(out);  // only this test's folder: ctest -j runs the sibling tests at the same time
@@ -108,7 +108,7 @@ TEST(StudyRun, SingleObjectiveSearchRespectsConstraint) {
   fs::remove_all(out);
   fs::remove(out.string() + ".cache");
   const study::StudyResult r = run_into(
-      s, [](const geometry::Design& d, const evaluate::Fidelity& f) { return stand_in(d, f, nullptr); },
+      s, [](const porosity::ClosureResult& c, const evaluate::Fidelity& f) { return stand_in(c.design, f, nullptr); },
       out, 0, false, "search");
   ASSERT_NE(r.status, core::SolveStatus::kInfeasible) << r.message;
   const auto rows = io::parse_csv(io::read_file(out / "best.csv"));
@@ -133,10 +133,10 @@ TEST(StudyRun, SameFrontWhateverTheThreadCountAndAfterAnInterruption) {
                       std::atomic<long>& calls) {
     return run_into(
         s,
-        [&calls, interrupt_after](const geometry::Design& d, const evaluate::Fidelity& f) {
+        [&calls, interrupt_after](const porosity::ClosureResult& c, const evaluate::Fidelity& f) {
           if (interrupt_after >= 0 && calls.load() >= interrupt_after)
             throw std::runtime_error("interrupted");
-          return stand_in(d, f, &calls);
+          return stand_in(c.design, f, &calls);
         },
         root / name, threads);
   };
@@ -170,9 +170,9 @@ TEST(StudyRun, EveryInputThatChangesAnOutcomeChangesTheCacheKey) {
   const fs::path out = fs::path(FGS_BINARY_DIR) / "test-study-io" / "stale" / "run";
   fs::remove_all(out.parent_path());
   std::atomic<long> calls{0};
-  const study::DesignEvaluator evaluator = [&calls](const geometry::Design& d,
+  const study::DesignEvaluator evaluator = [&calls](const porosity::ClosureResult& c,
                                                  const evaluate::Fidelity& f) {
-    return stand_in(d, f, &calls);
+    return stand_in(c.design, f, &calls);
   };
   auto fresh_evaluations = [&](const study::Study& s) {
     calls = 0;
@@ -215,8 +215,8 @@ TEST(StudyRun, RemoteEvaluationGivesTheSameRunAsLocal) {
   study::Fidelity longer;
   longer.fidelity.horizon_days = 90;
   s.final_fidelity = longer;
-  const study::DesignEvaluator evaluator = [](const geometry::Design& d, const evaluate::Fidelity& f) {
-    return stand_in(d, f, nullptr);
+  const study::DesignEvaluator evaluator = [](const porosity::ClosureResult& c, const evaluate::Fidelity& f) {
+    return stand_in(c.design, f, nullptr);
   };
   const fs::path root = fs::path(FGS_BINARY_DIR) / "test-study-run" / "remote";
   fs::remove_all(root);
@@ -232,7 +232,7 @@ TEST(StudyRun, RemoteEvaluationGivesTheSameRunAsLocal) {
     return study::serve_request(s, resolved, evaluator, r);
   };
   const study::StudyResult remote = study::run_study(
-      s, [](const geometry::Design&, const evaluate::Fidelity&) -> evaluate::Evaluation {
+      s, [](const porosity::ClosureResult&, const evaluate::Fidelity&) -> evaluate::Evaluation {
         ADD_FAILURE() << "a run with a remote backend evaluated locally";
         return {};
       },
@@ -257,9 +257,9 @@ TEST(StudyRun, BayesStudyFindsAFrontWhateverTheThreadCount) {
   const fs::path root = fs::path(FGS_BINARY_DIR) / "test-study-run" / "bayes";
   fs::remove_all(root);
   std::atomic<long> calls{0};
-  const study::DesignEvaluator evaluator = [&calls](const geometry::Design& d,
+  const study::DesignEvaluator evaluator = [&calls](const porosity::ClosureResult& c,
                                                     const evaluate::Fidelity& f) {
-    return stand_in(d, f, &calls);
+    return stand_in(c.design, f, &calls);
   };
   const study::StudyResult one = run_into(s, evaluator, root / "one", 1);
   const long fresh = calls.load();
