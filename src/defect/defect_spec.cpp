@@ -9,6 +9,8 @@
 namespace fgs::defect {
 
 namespace {
+constexpr int kMaxScrews = 20;  // per segment
+
 void fail(core::FirstViolation& r, const std::string& key, double value, const std::string& rule) {
   r.require(false, key, value, rule);
 }
@@ -56,8 +58,8 @@ core::Violation DefectSpec::validate() const {
     fail(r, "plate.length_mm", plate.length_mm, "must not exceed the bone length (segments + defect)");
   if (plate.width_mm > bone_outer_diameter_mm)
     fail(r, "plate.width_mm", plate.width_mm, "must be <= bone.outer_diameter_mm");
-  if (screws.count_per_segment < 0)
-    fail(r, "screws.count_per_segment", screws.count_per_segment, "must be >= 0");
+  if (screws.count_per_segment < 0 || screws.count_per_segment > kMaxScrews)
+    fail(r, "screws.count_per_segment", screws.count_per_segment, core::in_range_rule(0, kMaxScrews));
   if (screws.count_per_segment > 0) {
     positive(r, "screws.diameter_mm", screws.diameter_mm);
     if (screws.diameter_mm >= plate.width_mm)
@@ -90,15 +92,26 @@ core::Violation DefectSpec::validate() const {
   check_material(r, "materials.steel", materials.steel);
   non_negative(r, "load.axial_N", load.axial_N);
   non_negative(r, "load.moment_Nmm", load.moment_Nmm);
+  for (int i = 0; i < 2; ++i)
+    if (!(std::abs(load.moment_axis[std::size_t(i)]) <= 1e6))
+      fail(r, "load.moment_axis[" + std::to_string(i) + "]", load.moment_axis[std::size_t(i)],
+           core::in_range_rule(-1e6, 1e6));
   if (load.moment_axis[2] != 0.0)
     fail(r, "load.moment_axis[2]", load.moment_axis[2], "a bending moment has no z component");
   if (load.moment_Nmm > 0.0 && std::hypot(load.moment_axis[0], load.moment_axis[1]) == 0.0)
     fail(r, "load.moment_axis", 0.0, "must be a non-zero direction");
-  positive(r, "mesh.lattice_mm", mesh.lattice_mm);
-  if (mesh.grid_multiple < 1) fail(r, "mesh.grid_multiple", mesh.grid_multiple, "must be >= 1");
-  if (mesh.fe_factor < 1 || mesh.grid_multiple % mesh.fe_factor != 0)
-    fail(r, "mesh.fe_factor", mesh.fe_factor, "must be >= 1 and divide mesh.grid_multiple");
-  non_negative(r, "mesh.margin_mm", mesh.margin_mm);
+  // Ranges of the mesh keep a model within what a workstation can hold and an FE element within a
+  // few lattice sites per axis; the memory estimate refuses what is in range but too large.
+  if (!(mesh.lattice_mm > 0.0 && mesh.lattice_mm <= 10.0))
+    fail(r, "mesh.lattice_mm", mesh.lattice_mm, core::in_range_rule(0, 10, true));
+  if (mesh.grid_multiple < 1 || mesh.grid_multiple > 1024)
+    fail(r, "mesh.grid_multiple", mesh.grid_multiple, core::in_range_rule(1, 1024));
+  if (mesh.fe_factor < 1 || mesh.fe_factor > 64)
+    fail(r, "mesh.fe_factor", mesh.fe_factor, core::in_range_rule(1, 64));
+  if (mesh.fe_factor >= 1 && mesh.grid_multiple >= 1 && mesh.grid_multiple % mesh.fe_factor != 0)
+    fail(r, "mesh.fe_factor", mesh.fe_factor, "must divide mesh.grid_multiple");
+  if (!(mesh.margin_mm >= 0.0 && mesh.margin_mm <= 100.0))
+    fail(r, "mesh.margin_mm", mesh.margin_mm, core::in_range_rule(0, 100));
   const double lengths[] = {distal_segment_mm, proximal_segment_mm, defect_length_mm, scaffold_height_mm};
   for (double len : lengths)
     if (len / mesh.lattice_mm < 2.0)

@@ -1,6 +1,12 @@
 #include "io/defect_io.hpp"
 
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <optional>
+
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "io/strict_toml.hpp"
 
 namespace fgs::io {
@@ -12,21 +18,26 @@ using defect::SiteMaterial;
 // 1 m^4/(N s) = 1e12 mm^4/(N s).
 constexpr double kM4ToMm4 = 1e12;
 
-const Range kPositive{0.0, 1e300, true};
-const Range kNonNegative{0.0, 1e300};
+// The reader checks types and shapes only; every range and consistency rule is DefectSpec::validate's.
+
+/// A required integer, saturated to int's range (the spec's rule then refuses it, showing the file's text).
+int whole(const StrictTable& t, const std::string& key) {
+  return static_cast<int>(std::clamp<std::int64_t>(t.integer(key), std::numeric_limits<int>::min(),
+                                                   std::numeric_limits<int>::max()));
+}
 
 SiteMaterial read_material(const StrictTable& t) {
   SiteMaterial m;
-  m.youngs_MPa = t.number("youngs_MPa", kPositive);
-  m.poisson = t.number("poisson", {0.0, 0.4999});
+  m.youngs_MPa = t.number("youngs_MPa");
+  m.poisson = t.number("poisson");
   // A poroelastic material gives all four fluid keys; a solid (titanium, steel) gives none.
   const bool fluid = t.has("porosity") || t.has("permeability_m4_per_Ns") || t.has("grain_bulk_MPa") ||
                      t.has("fluid_bulk_MPa");
   if (fluid) {
-    m.permeability_mm4_per_Ns = t.number("permeability_m4_per_Ns", kNonNegative) * kM4ToMm4;
-    m.porosity = t.number("porosity", {0.0, 0.999});
-    m.grain_bulk_MPa = t.number("grain_bulk_MPa", kPositive);
-    m.fluid_bulk_MPa = t.number("fluid_bulk_MPa", kPositive);
+    m.permeability_mm4_per_Ns = t.number("permeability_m4_per_Ns") * kM4ToMm4;
+    m.porosity = t.number("porosity");
+    m.grain_bulk_MPa = t.number("grain_bulk_MPa");
+    m.fluid_bulk_MPa = t.number("fluid_bulk_MPa");
   }
   return m;
 }
@@ -39,34 +50,34 @@ DefectSpec read(const StrictDocument& doc) {
   s.description = root.string_or("description", "");
 
   const StrictTable bone = root.table("bone");
-  s.bone_outer_diameter_mm = bone.number("outer_diameter_mm", kPositive);
-  s.bone_inner_diameter_mm = bone.number("inner_diameter_mm", kPositive);
-  s.distal_segment_mm = bone.number("distal_segment_mm", kPositive);
-  s.proximal_segment_mm = bone.number("proximal_segment_mm", kPositive);
+  s.bone_outer_diameter_mm = bone.number("outer_diameter_mm");
+  s.bone_inner_diameter_mm = bone.number("inner_diameter_mm");
+  s.distal_segment_mm = bone.number("distal_segment_mm");
+  s.proximal_segment_mm = bone.number("proximal_segment_mm");
   if (!bone.has("marrow")) bone.fail("marrow", "", "is required (a boolean)");
   s.marrow = bone.boolean_or("marrow", true);
 
-  s.defect_length_mm = root.table("defect").number("length_mm", kPositive);
+  s.defect_length_mm = root.table("defect").number("length_mm");
 
   const StrictTable sc = root.table("scaffold");
-  s.scaffold_diameter_mm = sc.number("diameter_mm", kPositive);
-  s.scaffold_height_mm = sc.number("height_mm", kPositive);
-  s.scaffold_offset_mm = sc.number("offset_mm", kNonNegative);
+  s.scaffold_diameter_mm = sc.number("diameter_mm");
+  s.scaffold_height_mm = sc.number("height_mm");
+  s.scaffold_offset_mm = sc.number("offset_mm");
 
   const StrictTable callus = root.table("callus");
-  s.callus_thickness_mm = callus.number("thickness_mm", kNonNegative);
-  s.callus_overlap_mm = callus.number("overlap_mm", kNonNegative);
+  s.callus_thickness_mm = callus.number("thickness_mm");
+  s.callus_overlap_mm = callus.number("overlap_mm");
 
   const StrictTable plate = root.table("plate");
-  s.plate.width_mm = plate.number("width_mm", kPositive);
-  s.plate.thickness_mm = plate.number("thickness_mm", kPositive);
-  s.plate.length_mm = plate.number("length_mm", kPositive);
-  s.plate.gap_mm = plate.number("gap_mm", kNonNegative);
+  s.plate.width_mm = plate.number("width_mm");
+  s.plate.thickness_mm = plate.number("thickness_mm");
+  s.plate.length_mm = plate.number("length_mm");
+  s.plate.gap_mm = plate.number("gap_mm");
 
   const StrictTable screws = root.table("screws");
-  s.screws.count_per_segment = int(screws.integer("count_per_segment", {0, 20}));
-  s.screws.diameter_mm = screws.number("diameter_mm", kPositive);
-  s.screws.positions_mm = screws.numbers("positions_mm", 0, 20, kPositive);
+  s.screws.count_per_segment = whole(screws, "count_per_segment");
+  s.screws.diameter_mm = screws.number("diameter_mm");
+  s.screws.positions_mm = screws.numbers("positions_mm", 0, std::numeric_limits<std::size_t>::max());
 
   const StrictTable mats = root.table("materials");
   s.materials.granulation = read_material(mats.table("granulation"));
@@ -80,16 +91,16 @@ DefectSpec read(const StrictDocument& doc) {
   s.materials.steel = read_material(mats.table("steel"));
 
   const StrictTable load = root.table("load");
-  s.load.axial_N = load.number("axial_N", kNonNegative);
-  s.load.moment_Nmm = load.number("moment_Nmm", kNonNegative);
-  const auto axis = load.numbers("moment_axis", 2, 2, {-1e6, 1e6});
+  s.load.axial_N = load.number("axial_N");
+  s.load.moment_Nmm = load.number("moment_Nmm");
+  const auto axis = load.numbers("moment_axis", 2, 2);
   s.load.moment_axis = {axis[0], axis[1], 0.0};
 
   const StrictTable mesh = root.table("mesh");
-  s.mesh.lattice_mm = mesh.number("lattice_mm", {0.0, 10.0, true});
-  s.mesh.fe_factor = int(mesh.integer("fe_factor", {1, 64}));
-  s.mesh.margin_mm = mesh.number("margin_mm", {0.0, 100.0});
-  s.mesh.grid_multiple = int(mesh.integer("grid_multiple", {1, 1024}));
+  s.mesh.lattice_mm = mesh.number("lattice_mm");
+  s.mesh.fe_factor = whole(mesh, "fe_factor");
+  s.mesh.margin_mm = mesh.number("margin_mm");
+  s.mesh.grid_multiple = whole(mesh, "grid_multiple");
   return s;
 }
 
@@ -104,11 +115,33 @@ nlohmann::json material_json(const SiteMaterial& m) {
   return j;
 }
 
+/// Refuses a violation of the spec with the file's key and, where the file holds that key, its text
+/// (a saturated integer would otherwise show the saturated value). The spec's keys are the file's
+/// dotted keys, except the permeability, which the spec holds in mm^4/(N s).
+[[noreturn]] void fail_on(const StrictTable& root, const core::Violation& v) {
+  std::string key = v.key;
+  const std::string spec_unit = "permeability_mm4_per_Ns";
+  const bool permeability = key.size() > spec_unit.size() && key.ends_with("." + spec_unit);
+  if (permeability) key.replace(key.size() - spec_unit.size(), spec_unit.size(), "permeability_m4_per_Ns");
+  if (key.find('[') == std::string::npos) {  // an array entry shows the spec's value
+    std::optional<StrictTable> table = root;
+    std::size_t start = 0;
+    for (std::size_t dot = key.find('.'); table && dot != std::string::npos; dot = key.find('.', start)) {
+      table = table->table_opt(key.substr(start, dot - start));
+      start = dot + 1;
+    }
+    const std::string leaf = key.substr(start);
+    // A number's text; an array or table (shown as "<array>") gets the spec's value, e.g. a count.
+    if (table && table->has(leaf) && table->text(leaf).rfind('<', 0) != 0)
+      table->fail(leaf, table->text(leaf), v.rule);
+  }
+  root.fail(key, permeability ? core::format_number(std::stod(v.value) / kM4ToMm4) : v.value, v.rule);
+}
+
 DefectSpec finish(const StrictDocument& doc) {
   DefectSpec s = read(doc);
   doc.finish();
-  // Consistency rules come from the spec; name the file they were read from.
-  if (const core::Violation v = s.validate(); !v.ok()) throw core::InputError(doc.file(), v.key, v.value, v.rule);
+  if (const core::Violation v = s.validate(); !v.ok()) fail_on(doc.root(), v);
   return s;
 }
 }  // namespace

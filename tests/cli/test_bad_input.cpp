@@ -181,7 +181,7 @@ std::vector<BadCase> cases() {
       {"DefectEmptyArray", {}, {{"positions_mm = [4.0, 11.0]", "positions_mm = []"}}, {}, kStress,
        {"{defect}", "screws.positions_mm", "count_per_segment entries"}},
       {"DefectPoissonHalf", {}, {{"poisson = 0.305", "poisson = 0.5"}}, {}, kStress,
-       {"{defect}", "materials.steel.poisson", "0.5", "must be in [0, 0.4999]"}},
+       {"{defect}", "materials.steel.poisson", "0.5", "must be in [0, 0.5)"}},
       {"DefectMissingMaterial", {}, {{"[materials.steel]           # 316L plate and screws, linear elastic\nyoungs_MPa = 200000.0\npoisson = 0.305\n", ""}}, {}, kStress,
        {"{defect}", "materials.steel", "is required"}},
       {"DefectPartialFluidKeys", {}, {{"youngs_MPa = 104000.0", "youngs_MPa = 104000.0\nporosity = 0.1"}}, {}, kStress,
