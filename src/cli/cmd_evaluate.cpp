@@ -316,11 +316,15 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   for (plot::Format f : {plot::Format::kPng, plot::Format::kSvg, plot::Format::kPdf})
     run.write(std::string("ingrowth.") + plot::extension(f), plot::line_plot(series, ps, f));
   for (const auto& s : first.snapshots) {
+    const bool xz = s.plane == evaluate::SectionPlane::kXZ;
     char name[64];
-    std::snprintf(name, sizeof name, "tissue_xz_day%03d.png", s.day);
+    std::snprintf(name, sizeof name, "tissue_%s_day%03d.png", xz ? "xz" : "yz", s.day);
+    const std::string where = std::string(xz ? "x-z plane at y = " : "y-z plane at x = ") +
+                              io::format_number(s.offset_mm) + " mm (through pore centres), " +
+                              (xz ? "+x right (lateral)" : "+y right") + ", proximal up";
     run.write(name, plot::category_map(s.codes, s.width, s.height, kPalette, kLegend,
                                        {design.name + ", day " + std::to_string(s.day), 2, spec.mesh.lattice_mm,
-                                        "x-z mid-plane, +x right (lateral), proximal up"},
+                                        where},
                                        plot::Format::kPng));
   }
 

@@ -11,7 +11,7 @@ namespace {
 
 // Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
 // records (RegionalSeries). Older files are ignored (a fresh start).
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '4'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '5'};
 
 class Writer {
  public:
@@ -118,6 +118,8 @@ std::string encode_checkpoint(const RegenerationState& s, const std::string& key
   w.pod(std::uint64_t(run.snapshots.size()));
   for (const auto& snap : run.snapshots) {
     w.pod(std::int32_t(snap.day));
+    w.pod(std::uint8_t(snap.plane));
+    w.pod(snap.offset_mm);
     w.pod(std::int32_t(snap.width));
     w.pod(std::int32_t(snap.height));
     w.vec(snap.codes);
@@ -162,6 +164,10 @@ std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, con
     for (std::uint64_t i = 0; i < ns; ++i) {
       evaluate::TissueSnapshot snap;
       snap.day = r.pod<std::int32_t>();
+      const auto plane = r.pod<std::uint8_t>();
+      if (plane > std::uint8_t(evaluate::SectionPlane::kYZ)) return std::nullopt;
+      snap.plane = evaluate::SectionPlane(plane);
+      snap.offset_mm = r.pod<double>();
       snap.width = r.pod<std::int32_t>();
       snap.height = r.pod<std::int32_t>();
       snap.codes = r.vec<std::uint8_t>();

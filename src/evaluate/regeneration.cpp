@@ -1,5 +1,6 @@
 #include "evaluate/regeneration.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <algorithm>
@@ -88,23 +89,56 @@ std::uint8_t map_code(std::uint8_t label, std::uint8_t cell) {
   return core::Label(label) == core::Label::kMarrow ? 10 : 0;
 }
 
-TissueSnapshot snapshot(const defect::DefectModel& model, const abm::RegenerationModel& abm, int day) {
+/// The section plane through pore centres: of the lattice planes parallel to the axis with the
+/// normal along `plane`, within 5 mm of the axis, the one that cuts the most pore sites of the
+/// scaffold. The lattice's struts lie on the axis (geometry/lattice.hpp, placement rule), so the
+/// plane through the axis runs inside a strut wall and hides the pores; a plane through a row of
+/// pore centres cuts the longest pore chords. Counted on the labels, so it holds for any lattice
+/// type and grading; ties keep the plane nearest the axis, on its positive side.
+int section_index(const defect::DefectModel& model, SectionPlane plane) {
   const core::Grid3& g = model.lattice;
-  // x–z plane through the axis (the axis lies on a site boundary: take the first row at y > 0).
-  const int j = std::clamp(int(std::floor((0.5 * g.h - g.origin[1]) / g.h)), 0, g.ny - 1);
+  const bool xz = plane == SectionPlane::kXZ;
+  const int n = xz ? g.ny : g.nx;
+  const double origin = g.origin[xz ? 1 : 0];
+  auto centre = [&](int q) { return origin + (q + 0.5) * g.h; };
+  const int axis = std::clamp(int(std::floor(-origin / g.h)), 0, n - 1);  // first site at coordinate > 0
+  const int reach = int(std::lround(5.0 / g.h));
+  int best = axis;
+  std::size_t best_count = 0;
+  const auto pore = std::uint8_t(core::Label::kPore);
+  for (int step = 0; step <= 2 * reach; ++step) {
+    // axis, axis - 1, axis + 1, axis - 2, ...: nearest first, positive side first at equal distance
+    const int q = axis + (step % 2 == 0 ? step / 2 : -(step + 1) / 2);
+    if (q < 0 || q >= n || std::abs(centre(q)) > 5.0 + g.h) continue;
+    std::size_t count = 0;
+    for (int k = model.defect_k0; k < model.defect_k1; ++k)
+      for (int t = 0; t < (xz ? g.nx : g.ny); ++t)
+        count += model.labels[xz ? g.index(t, q, k) : g.index(q, t, k)] == pore;
+    if (count > best_count) best = q, best_count = count;
+  }
+  return best;
+}
+
+TissueSnapshot snapshot(const defect::DefectModel& model, const abm::RegenerationModel& abm, int day,
+                        SectionPlane plane, int index) {
+  const core::Grid3& g = model.lattice;
+  const bool xz = plane == SectionPlane::kXZ;
   const int margin = int(std::lround(5.0 / g.h));
   const int k0 = std::max(0, model.defect_k0 - margin), k1 = std::min(g.nz, model.defect_k1 + margin);
   TissueSnapshot s;
   s.day = day;
-  s.width = g.nx;
+  s.plane = plane;
+  s.offset_mm = g.origin[xz ? 1 : 0] + (index + 0.5) * g.h;
+  s.width = xz ? g.nx : g.ny;
   s.height = k1 - k0;
   s.codes.resize(std::size_t(s.width) * s.height);
   const auto& labels = model.labels;
   const auto& cells = abm.cells();
   for (int row = 0; row < s.height; ++row)
-    for (int i = 0; i < g.nx; ++i) {
-      const std::size_t site = g.index(i, j, k1 - 1 - row);
-      s.codes[std::size_t(row) * s.width + i] = map_code(labels[site], cells[site]);
+    for (int t = 0; t < s.width; ++t) {
+      const int k = k1 - 1 - row;
+      const std::size_t site = xz ? g.index(t, index, k) : g.index(index, t, k);
+      s.codes[std::size_t(row) * s.width + t] = map_code(labels[site], cells[site]);
     }
   return s;
 }
@@ -272,9 +306,15 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     run.days.push_back(r);
     regional.record(cells.tissue(), run.regional);
   };
+  const std::array<SectionPlane, 2> planes{SectionPlane::kXZ, SectionPlane::kYZ};
+  std::array<int, 2> section{};
+  if (!opt.snapshot_days.empty())
+    for (std::size_t p = 0; p < planes.size(); ++p) section[p] = section_index(model, planes[p]);
   auto keep_snapshot = [&](int day) {
     for (int d : opt.snapshot_days)
-      if (d == day) run.snapshots.push_back(snapshot(model, cells, day));
+      if (d == day)
+        for (std::size_t p = 0; p < planes.size(); ++p)
+          run.snapshots.push_back(snapshot(model, cells, day, planes[p], section[p]));
   };
   record(0);
   run.days[0].peak_von_mises_MPa = stress.max_MPa;

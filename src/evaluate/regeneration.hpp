@@ -32,7 +32,7 @@ struct RegenerationOptions {
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
   int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
-  std::vector<int> snapshot_days;     ///< days whose x–z mid-plane tissue map is kept
+  std::vector<int> snapshot_days;     ///< days whose x–z and y–z tissue sections are kept
   /// Called with each poroelastic FE update's problem (day, problem) before it is solved, for solver
   /// studies on the loop's real sequence of problems (bench/fem/bench_poro_updates); empty: not called.
   std::function<void(int, const fem::PoroelasticProblem&)> on_poroelastic_problem;
@@ -40,14 +40,20 @@ struct RegenerationOptions {
   core::Violation validate() const;
 };
 
-/// One kept x–z mid-plane of the lattice: codes per site (row 0 = top = largest z), see map_codes().
+/// Section planes of the tissue maps: x–z (normal y) and y–z (normal x).
+enum class SectionPlane : std::uint8_t { kXZ = 0, kYZ = 1 };
+
+/// One kept section of the lattice, parallel to the axis, through a row of pore centres: codes per
+/// site (row 0 = top = largest z; columns along +x for x–z, +y for y–z), see map_codes().
 struct TissueSnapshot {
   int day = 0;
+  SectionPlane plane = SectionPlane::kXZ;
+  double offset_mm = 0;  ///< the plane's coordinate (y for x–z, x for y–z) at the sites' centres
   int width = 0, height = 0;
   std::vector<std::uint8_t> codes;
 };
 
-/// Code of a mid-plane site for the tissue maps: 0 empty, 1 scaffold, 2 bone (cortical), 3 MSC,
+/// Code of a section site for the tissue maps: 0 empty, 1 scaffold, 2 bone (cortical), 3 MSC,
 /// 4 mature osteoblast, 5 immature osteoblast, 6 chondrocyte, 7 fibroblast, 8 outside the model,
 /// 9 plate / screw, 10 marrow (empty).
 inline constexpr int kNumMapCodes = 11;

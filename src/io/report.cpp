@@ -489,22 +489,26 @@ void evaluate_page(Page& page) {
   }
   page.body << "</section>\n";
 
-  // Tissue maps, one per reported day, behind a slider.
+  // Tissue maps behind a slider: one group per reported day, its sections (x–z, y–z) side by side.
   const auto figs = figure_files(page.dir);
   std::vector<std::string> tissue;
+  std::map<int, std::vector<const FigureFiles*>> tissue_days;
   for (const auto& f : figs)
-    if (f.stem.rfind("tissue_", 0) == 0) tissue.push_back(f.stem);
-  if (!tissue.empty()) {
+    if (f.stem.rfind("tissue_", 0) == 0) {
+      tissue.push_back(f.stem);
+      const auto at = f.stem.rfind("day");
+      tissue_days[at == std::string::npos ? 0 : std::atoi(f.stem.c_str() + at + 3)].push_back(&f);
+    }
+  if (!tissue_days.empty()) {
     page.body << "<section id=\"tissue\"><h2>Tissue maps</h2>\n"
               << "<p><label for=\"day-slider\">day <output id=\"day-label\"></output></label> "
-              << "<input type=\"range\" id=\"day-slider\" min=\"0\" max=\"" << tissue.size() - 1 << "\" value=\""
-              << tissue.size() - 1 << "\"></p>\n<div id=\"tissue-maps\" class=\"strip\">\n";
-    for (const auto& f : figs)
-      if (f.stem.rfind("tissue_", 0) == 0) {
-        const auto at = f.stem.rfind("day");
-        const int day = at == std::string::npos ? 0 : std::atoi(f.stem.c_str() + at + 3);
-        run_figure(page, f, " data-day=\"" + std::to_string(day) + "\"");
-      }
+              << "<input type=\"range\" id=\"day-slider\" min=\"0\" max=\"" << tissue_days.size() - 1
+              << "\" value=\"" << tissue_days.size() - 1 << "\"></p>\n<div id=\"tissue-maps\">\n";
+    for (const auto& [day, day_figs] : tissue_days) {
+      page.body << "<div class=\"strip\" data-day=\"" << day << "\">\n";
+      for (const FigureFiles* f : day_figs) run_figure(page, *f);
+      page.body << "</div>\n";
+    }
     page.body << "</div>\n</section>\n";
   }
 
@@ -875,7 +879,7 @@ document.querySelectorAll("table.sortable").forEach(function(t){
    return asc?c:-c;});
   rows.forEach(function(r){body.appendChild(r);});});});});
 var slider=document.getElementById("day-slider");
-if(slider){var maps=document.querySelectorAll("#tissue-maps figure");
+if(slider){var maps=document.querySelectorAll("#tissue-maps > div");
  var show=function(){var k=Number(slider.value);maps.forEach(function(f,i){f.hidden=i!==k;});
   document.getElementById("day-label").textContent=maps[k].getAttribute("data-day");};
  slider.addEventListener("input",show);show();}

@@ -65,7 +65,7 @@ void expect_same_as_reference(const fs::path& run) {
   EXPECT_EQ(evaluation_without_timings(run), evaluation_without_timings(ref));
   EXPECT_EQ(read_text(run / "timeseries.csv"), read_text(ref / "timeseries.csv"));
   EXPECT_EQ(read_text(run / "regional.csv"), read_text(ref / "regional.csv"));
-  for (const char* f : {"tissue_xz_day012.png", "tissue_xz_day024.png", "ingrowth.svg"})
+  for (const char* f : {"tissue_xz_day012.png", "tissue_xz_day024.png", "tissue_yz_day024.png", "ingrowth.svg"})
     EXPECT_EQ(read_text(run / f), read_text(ref / f)) << f;
 }
 

@@ -33,7 +33,7 @@ RegenerationState sample_state() {
   s.run.days[2].day = 2;
   s.run.days[2].cells[1] = 77;
   s.run.days[2].pore_band_fractions[1] = 0.25;
-  s.run.snapshots.push_back({0, 2, 1, {3, 4}});
+  s.run.snapshots.push_back({0, fgs::evaluate::SectionPlane::kYZ, 1.75, 2, 1, {3, 4}});
   s.run.fe_solves = 4;
   s.run.regional.bins = {{fgs::evaluate::RegionKind::kEnd, 0, 0.0, 1.0, 40}, {fgs::evaluate::RegionKind::kRing, 0, 0.0, 0.75, 40}};
   s.run.regional.front_threshold = 0.4;
@@ -61,6 +61,8 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->run.days[2].pore_band_fractions[1], 0.25);
   ASSERT_EQ(back->run.snapshots.size(), 1u);
   EXPECT_EQ(back->run.snapshots[0].codes, (std::vector<std::uint8_t>{3, 4}));
+  EXPECT_EQ(back->run.snapshots[0].plane, fgs::evaluate::SectionPlane::kYZ);
+  EXPECT_EQ(back->run.snapshots[0].offset_mm, 1.75);
   ASSERT_EQ(back->run.regional.bins.size(), 2u);
   EXPECT_EQ(back->run.regional.bins[1].kind, fgs::evaluate::RegionKind::kRing);
   EXPECT_EQ(back->run.regional.bins[1].hi_mm, 0.75);

@@ -56,9 +56,43 @@ TEST(Regeneration, TinyCoupledRunKeepsItsBooks) {
   double sum = 0;
   for (double b : run.days[3].pore_band_fractions) sum += b;
   EXPECT_NEAR(sum, 1.0, 1e-9);
+  // Two sections (x–z, y–z) on each of the two snapshot days.
+  ASSERT_EQ(run.snapshots.size(), 4u);
+  EXPECT_EQ(run.snapshots[2].day, 9);
+  EXPECT_EQ(run.snapshots[2].plane, evaluate::SectionPlane::kXZ);
+  EXPECT_EQ(run.snapshots[3].plane, evaluate::SectionPlane::kYZ);
+  for (const auto& s : run.snapshots)
+    EXPECT_EQ(s.codes.size(), std::size_t(s.width) * s.height);
+}
+
+TEST(Regeneration, TissueSectionsRunThroughPoreCentresNotTheStrutWallOnTheAxis) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible) << c.infeasible_reason;
+  auto o = tiny_options(1);
+  o.fidelity.horizon_days = 0;
+  o.snapshot_days = {0};
+  const auto run = evaluate::run_regeneration(c, o);
   ASSERT_EQ(run.snapshots.size(), 2u);
-  EXPECT_EQ(run.snapshots[1].day, 9);
-  EXPECT_EQ(run.snapshots[1].codes.size(), std::size_t(run.snapshots[1].width) * run.snapshots[1].height);
+  const core::Grid3& g = c.model.lattice;
+  // Pore sites of the defect's rows on the plane of lattice index q, normal y (x–z) or x (y–z).
+  auto pore_sites = [&](bool xz, int q) {
+    std::size_t n = 0;
+    for (int k = c.model.defect_k0; k < c.model.defect_k1; ++k)
+      for (int t = 0; t < (xz ? g.nx : g.ny); ++t)
+        n += c.model.labels[xz ? g.index(t, q, k) : g.index(q, t, k)] == std::uint8_t(core::Label::kPore);
+    return n;
+  };
+  for (const auto& s : run.snapshots) {
+    const bool xz = s.plane == evaluate::SectionPlane::kXZ;
+    const double origin = g.origin[xz ? 1 : 0];
+    const int q = int(std::lround((s.offset_mm - origin) / g.h - 0.5));
+    const int on_axis = int(std::floor(-origin / g.h));  // the first plane at a positive coordinate
+    // The struts lie on the axis: the plane there cuts a strut wall, the chosen one a row of pores.
+    EXPECT_GT(pore_sites(xz, q), pore_sites(xz, on_axis)) << (xz ? "x-z" : "y-z");
+    EXPECT_LE(std::abs(s.offset_mm), 5.0 + g.h);
+  }
+  // The cubic lattice is symmetric under x <-> y: both sections lie at the same distance.
+  EXPECT_EQ(run.snapshots[0].offset_mm, run.snapshots[1].offset_mm);
 }
 
 TEST(Regeneration, BothStimulusModelsRunAndDifferByTheFluidTerm) {
@@ -84,8 +118,8 @@ TEST(Regeneration, SameSeedSameNumbersOtherSeedOtherCells) {
   const auto other = evaluate::run_regeneration(c, tiny_options(8));
   EXPECT_EQ(a.evaluation.ingrowth_percent, b.evaluation.ingrowth_percent);
   for (std::size_t d = 0; d < a.days.size(); ++d) EXPECT_EQ(a.days[d].cells, b.days[d].cells);
-  EXPECT_EQ(a.snapshots[1].codes, b.snapshots[1].codes);
-  EXPECT_NE(a.snapshots[1].codes, other.snapshots[1].codes);
+  EXPECT_EQ(a.snapshots[2].codes, b.snapshots[2].codes);
+  EXPECT_NE(a.snapshots[2].codes, other.snapshots[2].codes);
 }
 
 // A solve that does not converge is an expected failure of some designs: the day loop stops there
@@ -148,8 +182,11 @@ TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
     EXPECT_EQ(resumed.days[d].cells, whole.days[d].cells) << d;
     EXPECT_EQ(resumed.days[d].mean_stimulus_pores, whole.days[d].mean_stimulus_pores) << d;
   }
-  ASSERT_EQ(resumed.snapshots.size(), 2u);
-  EXPECT_EQ(resumed.snapshots[1].codes, whole.snapshots[1].codes);
+  ASSERT_EQ(resumed.snapshots.size(), whole.snapshots.size());
+  for (std::size_t i = 0; i < whole.snapshots.size(); ++i) {
+    EXPECT_EQ(resumed.snapshots[i].codes, whole.snapshots[i].codes) << i;
+    EXPECT_EQ(resumed.snapshots[i].offset_mm, whole.snapshots[i].offset_mm) << i;
+  }
   EXPECT_EQ(resumed.fe_solves, whole.fe_solves);
   // The regional records: every day's counts, the checkpoint's days and the resumed ones.
   ASSERT_EQ(whole.regional.days(), whole.days.size());
