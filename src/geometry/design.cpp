@@ -11,11 +11,16 @@ namespace {
 
 using core::format_number;
 
+// Control points of a piecewise profile: 2 at least; at most enough for any measured gradient.
+constexpr std::size_t kMaxControlPoints = 1000;
+
 core::Violation check_profile1d(const Profile1D& p, const std::string& key, bool pores) {
   const std::string unit = pores ? "_mm" : "";
   const std::string what = pores ? "pore_" : "factor_";
   if (p.shape == Shape::kPiecewise) {
-    if (p.s.size() < 2) return {key + ".s", std::to_string(p.s.size()) + " points", "needs >= 2 control points"};
+    if (p.s.size() < 2 || p.s.size() > kMaxControlPoints)
+      return {key + ".s", std::to_string(p.s.size()) + " entries",
+              "must have between 2 and " + std::to_string(kMaxControlPoints) + " entries"};
     if (p.values.size() != p.s.size())
       return {key + (pores ? ".pore_mm" : ".factor"), std::to_string(p.values.size()) + " values",
               "must have as many values as s (" + std::to_string(p.s.size()) + ")"};

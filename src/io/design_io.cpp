@@ -1,5 +1,7 @@
 #include "io/design_io.hpp"
 
+#include <limits>
+
 #include <algorithm>
 #include <sstream>
 
@@ -32,10 +34,11 @@ Profile1D read_profile1d(const StrictTable& t, bool pores, bool axial_mode_key, 
   if (p.shape == Shape::kPiecewise) {
     reject_if(t, start, "not used with shape = \"piecewise\" (give s and " + arr + ")");
     reject_if(t, end, "not used with shape = \"piecewise\" (give s and " + arr + ")");
-    p.s = t.numbers("s", 2, 1000);
-    p.values = t.numbers(arr, 2, 1000);
-    p.start = p.values.front();
-    p.end = p.values.back();
+    // Any length here; geometry::validate owns the count rule.
+    p.s = t.numbers("s", 0, std::numeric_limits<std::size_t>::max());
+    p.values = t.numbers(arr, 0, std::numeric_limits<std::size_t>::max());
+    p.start = p.values.empty() ? 0.0 : p.values.front();
+    p.end = p.values.empty() ? 0.0 : p.values.back();
   } else {
     reject_if(t, "s", "only used with shape = \"piecewise\"");
     reject_if(t, arr, "only used with shape = \"piecewise\"");
