@@ -1,5 +1,7 @@
 #include "io/study_io.hpp"
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,7 +40,9 @@ void fail_on(const StrictTable& t, const core::Violation& v,
   if (v.ok()) return;
   const auto renamed = file_keys.find(v.key);
   const std::string key = renamed != file_keys.end() ? renamed->second : v.key;
-  t.fail(key, t.has(key) ? t.text(key) : v.value, v.rule);
+  // A number's text; an array or table (shown as "<array>") gets the owner's value, e.g. a count.
+  const bool file_text = t.has(key) && t.text(key).rfind('<', 0) != 0;
+  t.fail(key, file_text ? t.text(key) : v.value, v.rule);
 }
 
 /// A seed: a non-negative integer; its upper bound is the options' rule (core::kMaxSeed).
@@ -71,10 +75,12 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
     t.fail("stress_element_mm", format_number(fd.stress_element_mm), e.rule);
   if (t.has("seeds")) {
     f.seeds.clear();
-    for (double s : t.numbers("seeds", 1, 64, {0, static_cast<double>(core::kMaxSeed)})) {
+    // The type here (non-negative whole numbers, saturated); the count and range are the study's.
+    for (double s : t.numbers("seeds", 0, std::numeric_limits<std::size_t>::max(), {0, 1e300})) {
       if (s != std::floor(s)) t.fail("seeds", format_number(s), "must be whole numbers");
-      f.seeds.push_back(static_cast<std::uint64_t>(s));
+      f.seeds.push_back(s >= 1.8e19 ? std::numeric_limits<std::uint64_t>::max() : static_cast<std::uint64_t>(s));
     }
+    fail_on(t, f.seeds_violation());
   }
   return f;
 }

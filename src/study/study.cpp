@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "core/format.hpp"
+#include "core/rng.hpp"
+#include "core/violation.hpp"
 #include "objectives/objective.hpp"
 #include "porosity/closure.hpp"
 
@@ -171,6 +173,15 @@ std::string objective_rule(const std::string& name) {
   std::string all;
   for (const auto& n : objectives::objective_names()) all += (all.empty() ? "" : ", ") + n;
   return "a registered objective (" + all + ")";
+}
+
+core::Violation Fidelity::seeds_violation() const {
+  if (seeds.empty() || seeds.size() > kMaxSeeds)
+    return {"seeds", std::to_string(seeds.size()) + " entries",
+            "must have between 1 and " + std::to_string(kMaxSeeds) + " entries"};
+  for (auto seed : seeds)
+    if (seed > core::kMaxSeed) return core::broken("seeds", double(seed), core::in_range_rule(0, double(core::kMaxSeed)));
+  return {};
 }
 
 core::Violation closure_panels_violation(int panels) {

@@ -32,7 +32,11 @@ struct Constraint {
 /// One fidelity of a study: the evaluator's settings and the seeds its objectives are averaged over.
 struct Fidelity {
   evaluate::Fidelity fidelity;        ///< fidelity.seed is ignored: seeds below
-  std::vector<std::uint64_t> seeds{1};
+  std::vector<std::uint64_t> seeds{1};  ///< 1 to kMaxSeeds replicates, each <= core::kMaxSeed
+  static constexpr std::size_t kMaxSeeds = 64;
+  /// The first rule the seeds break, if any (key "seeds"); the evaluator's settings are
+  /// fidelity.validate()'s.
+  core::Violation seeds_violation() const;
 };
 
 struct Reference {
