@@ -16,6 +16,7 @@
 #include "cli/command.hpp"
 #include "cli/option_checks.hpp"
 #include "core/error.hpp"
+#include "core/violation.hpp"
 #include "core/memory.hpp"
 #include "evaluate/preflight.hpp"
 #include "geometry/lattice.hpp"
@@ -68,11 +69,14 @@ std::vector<std::uint8_t> section(const core::Grid3& g, const std::vector<std::u
 int run_generate(const CommonOptions& common, const GenerateOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
   // 1. Inputs.
-  if (!(opt.voxel_mm >= 0.005 && opt.voxel_mm <= 5.0))
-    throw core::InputError("", "--voxel-mm", io::format_number(opt.voxel_mm), "must be in [0.005, 5]");
-  const double stl_h = opt.stl_voxel_mm > 0.0 ? opt.stl_voxel_mm : opt.voxel_mm;
-  if (!(stl_h >= 0.005 && stl_h <= 5.0))
-    throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm), "must be in [0.005, 5]");
+  // The voxel edges' one range (the flags check their type only).
+  constexpr double kMinVoxel = 0.005, kMaxVoxel = 5.0;
+  const std::string voxel_rule = core::in_range_rule(kMinVoxel, kMaxVoxel);
+  if (!(opt.voxel_mm >= kMinVoxel && opt.voxel_mm <= kMaxVoxel))
+    throw core::InputError("", "--voxel-mm", io::format_number(opt.voxel_mm), voxel_rule);
+  const double stl_h = opt.stl_voxel_mm != 0.0 ? opt.stl_voxel_mm : opt.voxel_mm;  // 0: --voxel-mm
+  if (!(stl_h >= kMinVoxel && stl_h <= kMaxVoxel))
+    throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm), voxel_rule);
   if (opt.no_stl && opt.stl_voxel_option && opt.stl_voxel_option->count() > 0)
     throw core::InputError("", "--stl-voxel-mm", io::format_number(opt.stl_voxel_mm),
                            "conflicts with --no-stl (no STL is written)");
@@ -263,10 +267,10 @@ const bool registered = register_command(Command{
     [](CLI::App& app) -> Runner {
       auto opt = std::make_shared<GenerateOptions>();
       app.add_option("--voxel-mm", opt->voxel_mm, "voxel edge [mm] (default 0.1)")
-          ->check(number_in("--voxel-mm", 0.005, 5.0));
+          ->check(finite_number("--voxel-mm"));
       opt->stl_voxel_option = app.add_option("--stl-voxel-mm", opt->stl_voxel_mm,
                                              "voxel edge of the STL [mm] (default: --voxel-mm)")
-                                  ->check(number_in("--stl-voxel-mm", 0.005, 5.0));
+                                  ->check(finite_number("--stl-voxel-mm"));
       app.add_flag("--no-stl", opt->no_stl, "do not write the STL");
       app.add_flag("--no-vti", opt->no_vti, "do not write the .vti label image");
       return [opt](const CommonOptions& common) { return run_generate(common, *opt); };
