@@ -5,6 +5,8 @@
 // the same run folder is refused; 1 and 2 threads give the same bytes.
 #include <gtest/gtest.h>
 
+#include "plot/format.hpp"
+
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -94,6 +96,22 @@ TEST(EvaluateCli, ReferenceRunHasIngrowthAndIsTheSameOnTwoThreads) {
   const Result r = run_exe(args(two, 2), test_dir(kSuite) / "stderr.txt");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_same_as_reference(two);
+}
+
+TEST(EvaluateCli, PanelLaysOutTheRunsTissueMapsAndRefusesAFolderThatIsNotARun) {
+  const fs::path ref = reference();  // <suite>/reference/run, maps on days 12 and 24
+  const fs::path out = test_dir(kSuite) / "panel.png";
+  fs::remove(out);
+  const std::string base = "panel " + ref.parent_path().string() + " --quiet --out " + out.string();
+  const Result r = run_exe(base + " --rows run --days 12,24 --plane yz", test_dir(kSuite) / "stderr.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto panel = fgs::plot::read_png(read_text(out));
+  const auto map = fgs::plot::read_png(read_text(ref / "tissue_yz_day024.png"));
+  EXPECT_EQ(panel.width, 36 + 2 * (320 + 8) + 8);  // two columns of 320 px cells
+  EXPECT_GT(panel.height, 320 * map.height / map.width);
+  const Result bad = run_exe(base + " --rows nowhere", test_dir(kSuite) / "stderr.txt");
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--rows"), std::string::npos) << bad.err;
 }
 
 TEST(EvaluateCli, RegionalIngrowthOfEveryKindAveragesToTheGlobalOneEveryDay) {

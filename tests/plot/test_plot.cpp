@@ -8,6 +8,7 @@
 
 #include "plot/colour.hpp"
 #include "plot/format.hpp"
+#include "plot/grid.hpp"
 #include "plot/line_plot.hpp"
 #include "plot/map.hpp"
 
@@ -273,4 +274,33 @@ TEST(Colormap, EndpointsClampingAndMonotoneLightness) {
   for (int i = 1; i <= 200; ++i) EXPECT_GE(lightness(colormap(i / 200.0)), lightness(colormap((i - 1) / 200.0)) - 0.5);
   EXPECT_GT(lightness(colormap(1.0)) - lightness(colormap(0.0)), 150.0);
   EXPECT_EQ(hex(Rgb{1, 2, 255}), "#0102ff");
+}
+
+TEST(Plot, ImageGridPlacesEachFigureInItsCellScaledToTheCellWidth) {
+  // Two solid figures of different sizes and colours: red 40 x 20, blue 80 x 80.
+  const std::vector<Rgb> pal{{255, 0, 0}, {0, 0, 255}};
+  MapSpec spec;
+  spec.pixels_per_cell = 1;
+  spec.title = "";
+  const std::string red = category_map(std::vector<std::uint8_t>(40 * 20, 0), 40, 20, pal, {}, spec, Format::kPng);
+  const std::string blue = category_map(std::vector<std::uint8_t>(80 * 80, 1), 80, 80, pal, {}, spec, Format::kPng);
+  const std::string grid = image_grid({{red, blue}, {"", red}}, {"row a", "row b"}, {"day 1", "day 2"}, "t", 100);
+  const Raster r = read_png(grid);
+  const Raster rb = read_png(blue), rr = read_png(red);
+  // Columns: left margin 36, cells 100 wide with 8 px gaps; rows as tall as the tallest scaled figure.
+  EXPECT_EQ(r.width, 36 + 2 * (100 + 8) + 8);
+  const double row_h = std::max(100.0 * rb.height / rb.width, 100.0 * rr.height / rr.width);
+  EXPECT_EQ(r.height, int(64 + 2 * (row_h + 8) + 8));
+  // Somewhere in the top-right cell the blue map shows, in the bottom-left (blank) cell nothing does.
+  auto count = [&](int x0, int y0, int w, int h, Rgb c) {
+    int n = 0;
+    for (int y = y0; y < y0 + h; ++y)
+      for (int x = x0; x < x0 + w; ++x) n += r.at(x, y).r == c.r && r.at(x, y).g == c.g && r.at(x, y).b == c.b;
+    return n;
+  };
+  EXPECT_GT(count(36 + 108, 64, 100, int(row_h), {0, 0, 255}), 100);
+  EXPECT_EQ(count(36, int(64 + row_h + 8), 100, int(row_h), {0, 0, 255}), 0);
+  EXPECT_EQ(count(36, int(64 + row_h + 8), 100, int(row_h), {255, 0, 0}), 0);
+  EXPECT_THROW(image_grid({{red}}, {"a", "b"}, {"d"}, "t"), std::invalid_argument);
+  EXPECT_THROW(image_grid({{"not a png"}}, {"a"}, {"d"}, "t"), std::runtime_error);
 }
