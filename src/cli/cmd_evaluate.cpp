@@ -319,9 +319,11 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
     const bool xz = s.plane == evaluate::SectionPlane::kXZ;
     char name[64];
     std::snprintf(name, sizeof name, "tissue_%s_day%03d.png", xz ? "xz" : "yz", s.day);
-    const std::string where = std::string(xz ? "x-z plane at y = " : "y-z plane at x = ") +
-                              io::format_number(s.offset_mm) + " mm (through pore centres), " +
-                              (xz ? "+x right (lateral)" : "+y right") + ", proximal up";
+    char at[32];
+    std::snprintf(at, sizeof at, "%.2f", s.offset_mm);  // a site centre: to 0.01 mm
+    const std::string where = std::string(xz ? "x-z plane at y = " : "y-z plane at x = ") + at +
+                              " mm (through pore centres), " + (xz ? "+x right (lateral)" : "+y right") +
+                              ", proximal up";
     run.write(name, plot::category_map(s.codes, s.width, s.height, kPalette, kLegend,
                                        {design.name + ", day " + std::to_string(s.day), 2, spec.mesh.lattice_mm,
                                         where},
