@@ -286,7 +286,9 @@ TEST(StudyRun, SeedsFromTheFirstSeedKeepTheirCountAndChangeTheKey) {
   s.fidelity.seeds = {1, 2, 3};
   const study::Study shifted = study::with_seeds_from(s, 7);
   EXPECT_EQ(shifted.fidelity.seeds, (std::vector<std::uint64_t>{7, 8, 9}));
-  if (s.final_fidelity) EXPECT_EQ(shifted.final_fidelity->seeds.front(), 7u);
+  if (s.final_fidelity) {
+    EXPECT_EQ(shifted.final_fidelity->seeds.front(), 7u);
+  }
   EXPECT_NE(study::study_cache_key(s, nullptr, {}, s.fidelity),
             study::study_cache_key(shifted, nullptr, {}, shifted.fidelity));
 }
