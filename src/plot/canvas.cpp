@@ -217,7 +217,7 @@ std::string Canvas::finish() {
   return std::move(bytes_);
 }
 
-Raster read_png(std::string_view bytes) {
+cairo_surface_t* png_surface(std::string_view bytes) {
   Reader reader{bytes};
   cairo_surface_t* s = cairo_image_surface_create_from_png_stream(read_bytes, &reader);
   const cairo_status_t status = cairo_surface_status(s);
@@ -225,6 +225,11 @@ Raster read_png(std::string_view bytes) {
     cairo_surface_destroy(s);
     throw std::runtime_error(std::string("not a readable PNG: ") + cairo_status_to_string(status));
   }
+  return s;
+}
+
+Raster read_png(std::string_view bytes) {
+  cairo_surface_t* s = png_surface(bytes);
   cairo_surface_flush(s);
   Raster r;
   r.width = cairo_image_surface_get_width(s);

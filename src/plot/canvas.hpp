@@ -8,6 +8,7 @@
 #include <cairo.h>
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "plot/colour.hpp"
@@ -63,6 +64,10 @@ class Canvas {
   cairo_t* cr_ = nullptr;
   std::vector<Label> labels_;
 };
+
+/// The image surface of PNG file bytes (the caller destroys it with cairo_surface_destroy). Throws
+/// std::runtime_error if `bytes` is not a readable PNG.
+cairo_surface_t* png_surface(std::string_view bytes);
 
 /// `s` with &, <, > and " replaced by entities.
 std::string xml_escape(const std::string& s);

@@ -1,10 +1,8 @@
 #include "plot/grid.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <memory>
 #include <stdexcept>
-#include <string_view>
 
 #include "plot/canvas.hpp"
 
@@ -12,29 +10,7 @@ namespace fgs::plot {
 
 namespace {
 
-struct Bytes {
-  std::string_view data;
-  std::size_t at = 0;
-};
-
-cairo_status_t read_from(void* closure, unsigned char* out, unsigned int length) {
-  auto* b = static_cast<Bytes*>(closure);
-  if (b->data.size() - b->at < length) return CAIRO_STATUS_READ_ERROR;
-  std::memcpy(out, b->data.data() + b->at, length);
-  b->at += length;
-  return CAIRO_STATUS_SUCCESS;
-}
-
 using Surface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
-
-Surface load_png(const std::string& bytes) {
-  Bytes b{bytes};
-  Surface s(cairo_image_surface_create_from_png_stream(read_from, &b), cairo_surface_destroy);
-  if (cairo_surface_status(s.get()) != CAIRO_STATUS_SUCCESS)
-    throw std::runtime_error(std::string("image_grid: not a readable PNG: ") +
-                             cairo_status_to_string(cairo_surface_status(s.get())));
-  return s;
-}
 
 }  // namespace
 
@@ -55,7 +31,7 @@ std::string image_grid(const std::vector<std::vector<std::string>>& cells,
         images.back().emplace_back(nullptr, cairo_surface_destroy);
         continue;
       }
-      Surface s = load_png(png);
+      Surface s(png_surface(png), cairo_surface_destroy);
       const double w = cairo_image_surface_get_width(s.get()), h = cairo_image_surface_get_height(s.get());
       row_height = std::max(row_height, h * cell_width / std::max(1.0, w));
       images.back().push_back(std::move(s));
