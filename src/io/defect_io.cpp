@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
-#include <optional>
 
 #include "core/error.hpp"
 #include "core/format.hpp"
@@ -115,27 +114,16 @@ nlohmann::json material_json(const SiteMaterial& m) {
   return j;
 }
 
-/// Refuses a violation of the spec with the file's key and, where the file holds that key, its text
-/// (a saturated integer would otherwise show the saturated value). The spec's keys are the file's
-/// dotted keys, except the permeability, which the spec holds in mm^4/(N s).
+/// Refuses a violation of the spec with the file's key and text (StrictTable::refuse). The spec's
+/// keys are the file's dotted keys, except the permeability, which the spec holds in mm^4/(N s).
 [[noreturn]] void fail_on(const StrictTable& root, const core::Violation& v) {
-  std::string key = v.key;
+  std::string key = v.key, value = v.value;
   const std::string spec_unit = "permeability_mm4_per_Ns";
-  const bool permeability = key.size() > spec_unit.size() && key.ends_with("." + spec_unit);
-  if (permeability) key.replace(key.size() - spec_unit.size(), spec_unit.size(), "permeability_m4_per_Ns");
-  if (key.find('[') == std::string::npos) {  // an array entry shows the spec's value
-    std::optional<StrictTable> table = root;
-    std::size_t start = 0;
-    for (std::size_t dot = key.find('.'); table && dot != std::string::npos; dot = key.find('.', start)) {
-      table = table->table_opt(key.substr(start, dot - start));
-      start = dot + 1;
-    }
-    const std::string leaf = key.substr(start);
-    // A number's text; an array or table (shown as "<array>") gets the spec's value, e.g. a count.
-    if (table && table->has(leaf) && table->text(leaf).rfind('<', 0) != 0)
-      table->fail(leaf, table->text(leaf), v.rule);
+  if (key.size() > spec_unit.size() && key.ends_with("." + spec_unit)) {
+    key.replace(key.size() - spec_unit.size(), spec_unit.size(), "permeability_m4_per_Ns");
+    value = core::format_number(std::stod(v.value) / kM4ToMm4);
   }
-  root.fail(key, permeability ? core::format_number(std::stod(v.value) / kM4ToMm4) : v.value, v.rule);
+  root.refuse(key, value, v.rule);
 }
 
 DefectSpec finish(const StrictDocument& doc) {

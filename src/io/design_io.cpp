@@ -1,8 +1,7 @@
 #include "io/design_io.hpp"
 
-#include <limits>
-
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "core/error.hpp"

@@ -129,9 +129,11 @@ int StrictTable::int_or(const std::string& key, int fallback) const {
                                                    std::numeric_limits<int>::max()));
 }
 
-std::string StrictTable::text(const std::string& key) const {
-  const toml::node* node = table_->get(key);
-  return node ? describe(*node) : std::string();
+void StrictTable::refuse(const std::string& dotted_key, const std::string& value,
+                         const std::string& rule) const {
+  const toml::node* node = table_->at_path(dotted_key).node();
+  const bool scalar = node && !node->is_table() && !node->is_array();
+  fail(dotted_key, scalar ? describe(*node) : value, rule);
 }
 
 std::string StrictTable::string(const std::string& key,

@@ -41,8 +41,6 @@ class StrictTable {
   /// Optional integer for an int field whose rule an options struct owns: type-checked only, and
   /// saturated to int's range (every such rule lies inside it, so the options still refuse it).
   int int_or(const std::string& key, int fallback) const;
-  /// The value of a present key as messages show it (its text in the file for an integer).
-  std::string text(const std::string& key) const;
   /// Required string; if `allowed` is non-empty the value must be one of them.
   std::string string(const std::string& key, const std::vector<std::string>& allowed = {}) const;
   std::string string_or(const std::string& key, const std::string& fallback,
@@ -68,6 +66,12 @@ class StrictTable {
   /// Throw an InputError for a key of this table.
   [[noreturn]] void fail(const std::string& key, const std::string& value,
                          const std::string& rule) const;
+  /// Refuse an options rule broken at `dotted_key` (a key of this table or of its sub-tables, e.g.
+  /// "mesh.fe_factor" or "screws.positions_mm[0]"): the value shown is the file's text where the
+  /// file holds a number, string or boolean there (an integer saturated on reading would otherwise
+  /// show the saturated value), else `value` (the owner's, e.g. an array's entry count).
+  [[noreturn]] void refuse(const std::string& dotted_key, const std::string& value,
+                           const std::string& rule) const;
 
  private:
   friend class StrictDocument;

@@ -1,9 +1,8 @@
 #include "io/study_io.hpp"
 
-#include <limits>
-
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <map>
 
@@ -40,9 +39,7 @@ void fail_on(const StrictTable& t, const core::Violation& v,
   if (v.ok()) return;
   const auto renamed = file_keys.find(v.key);
   const std::string key = renamed != file_keys.end() ? renamed->second : v.key;
-  // A number's text; an array or table (shown as "<array>") gets the owner's value, e.g. a count.
-  const bool file_text = t.has(key) && t.text(key).rfind('<', 0) != 0;
-  t.fail(key, file_text ? t.text(key) : v.value, v.rule);
+  t.refuse(key, v.value, v.rule);
 }
 
 /// A seed: a non-negative integer; its upper bound is the options' rule (core::kMaxSeed).
