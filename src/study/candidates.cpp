@@ -56,9 +56,6 @@ Candidate solve_candidate(const geometry::Design& design, const porosity::Closur
     return c;
   }
   std::vector<std::uint8_t>().swap(r->voxel_labels);  // 13 M sites at 0.1 mm; the memo keeps every candidate
-  c.ok = true;
-  c.solved = r->design;
-  c.model_porosity = r->model_porosity;
   c.closure = std::move(r);
   return c;
 }
@@ -149,7 +146,7 @@ search::Outcome evaluate_candidate(const Study& study, const ResolvedObjectives&
                                    const Candidate& c, const Fidelity& f,
                                    const DesignEvaluator& evaluator) {
   search::Outcome out;
-  if (!c.ok) {
+  if (!c.ok()) {
     out.ok = false;
     out.reason = c.reason;
     return out;
@@ -201,14 +198,15 @@ search::Problem make_problem(const Study& study, const ResolvedObjectives& resol
   for (const auto& c : study.constraints) p.constraint_count += (c.max ? 1 : 0) + (c.min ? 1 : 0);
   p.key = [&study, &f, &memo](std::span<const double> x) {
     const Candidate c = memo.get(x);
-    return study_cache_key(study, c.ok ? &c.solved : nullptr, x, f);
+    return study_cache_key(study, c.solved(), x, f);
   };
   p.evaluate = [&study, &resolved, &f, &evaluator, &memo](std::span<const double> x) {
     return evaluate_candidate(study, resolved, memo.get(x), f, evaluator);
   };
-  // Feasibility before cost: the closure (memoised, milliseconds) rules out a design that cannot be
-  // built at the target porosity before any evaluation is proposed for it.
-  p.admissible = [&memo](std::span<const double> x) { return memo.get(x).ok; };
+  // Feasibility before cost: the closure (memoised; well under a second with its voxel check,
+  // bench/generate) rules out a design that cannot be built at the target porosity before any
+  // evaluation is proposed for it.
+  p.admissible = [&memo](std::span<const double> x) { return memo.get(x).ok(); };
   return p;
 }
 

@@ -32,13 +32,13 @@ DesignEvaluator coupled_evaluator(const defect::DefectSpec& spec);
 
 /// A candidate after its porosity closure.
 struct Candidate {
-  bool ok = false;
-  std::string reason;        ///< why the closure failed (ok = false)
-  geometry::Design solved;   ///< the closed design (ok = true)
-  double model_porosity = 0;
-  /// The closure (ok = true), shared by every copy of the candidate; without its voxel labels
-  /// (the case builder voxelises the scaffold into the defect's own grid).
+  std::string reason;  ///< why the closure failed (no closure)
+  /// The converged closure, shared by every copy of the candidate; without its voxel labels (the
+  /// case builder voxelises the scaffold into the defect's own grid). Null when it failed.
   std::shared_ptr<const porosity::ClosureResult> closure;
+  bool ok() const { return closure != nullptr; }
+  /// The closed design, or null.
+  const geometry::Design* solved() const { return closure ? &closure->design : nullptr; }
 };
 
 /// The closure of a study's candidates: the study's quadrature panels, and the voxel check at the

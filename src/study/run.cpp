@@ -53,10 +53,10 @@ Point to_point(const search::Record& r, const search::Problem& problem, double t
     p.constraints = r.outcome.constraints;
   }
   const Candidate c = memo.get(r.x);
-  p.solved = c.ok;
-  p.closure_value = c.ok ? closure_value(c.solved) : std::nan("");
-  p.model_porosity = c.ok ? c.model_porosity : std::nan("");
-  if (c.ok) p.design = c.solved;
+  p.solved = c.ok();
+  p.closure_value = c.ok() ? closure_value(*c.solved()) : std::nan("");
+  p.model_porosity = c.ok() ? c.closure->model_porosity : std::nan("");
+  if (c.ok()) p.design = *c.solved();
   return p;
 }
 
@@ -176,11 +176,17 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
       true);
 
   // 4. Reference designs at the search fidelity and, with a final fidelity, there too (cached like
-  // candidates; evaluated concurrently).
+  // candidates; evaluated concurrently). Each is closed once for both fidelities.
+  const std::size_t nref = study.references.size();
+  std::vector<Candidate> ref_candidates(nref);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int k = 0; k < static_cast<int>(nref); ++k)
+    ref_candidates[std::size_t(k)] = solve_candidate(study.references[std::size_t(k)].design,
+                                                     candidate_closure_options(study));
   auto reference_outcome = [&](std::size_t k, int level) {
     const Fidelity& f = level == 1 ? *study.final_fidelity : study.fidelity;
-    const Candidate c = solve_candidate(study.references[k].design, candidate_closure_options(study));
-    const std::string key = study_cache_key(study, c.ok ? &c.solved : nullptr, {}, f);
+    const Candidate& c = ref_candidates[k];
+    const std::string key = study_cache_key(study, c.solved(), {}, f);
     if (auto hit = cache.find(key)) return *hit;
     search::Outcome out =
         options.remote ? options.remote(EvaluationRequest{level, {}, static_cast<int>(k)})
@@ -188,7 +194,6 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
     cache.store(key, out);
     return out;
   };
-  const std::size_t nref = study.references.size();
   const bool refs_final = study.final_fidelity.has_value();
   std::vector<search::Outcome> ref_search(nref), ref_final(refs_final ? nref : 0);
   {
