@@ -5,6 +5,10 @@
   horizon_table.py ingrowth DIR...         ingrowth at days 30/60/90/120/150 of `evaluate` folders
   horizon_table.py bands DIR...            mean pore stimulus-band fractions over day windows
   horizon_table.py curves DIR... --svg F   ingrowth curves of the runs with the paper's points
+  horizon_table.py rings DIR...            ingrowth by radius (regional.csv rings): centre r < 3.75 mm,
+                                           middle 3.75-7.5 mm (facing the marrow canal), outer 7.5-10.5 mm
+                                           (facing the cortical wall), at days 30/60/90/150
+  horizon_table.py seeds DIR...            mean and sample SD over every replicate of the runs, per design
   horizon_table.py horizon DIR...          ingrowth at the horizons, Spearman rho against day 150, time
                                            per horizon (from the run's progress log, see --logs)
 
@@ -282,10 +286,66 @@ def cmd_curves(args):
     print(f"wrote {args.svg}")
 
 
+RING_GROUPS = [("centre", 0.0, 3.75), ("middle", 3.75, 7.5), ("outer", 7.5, 1e9)]
+
+
+def cmd_rings(args):
+    days = [30, 60, 90, 150]
+    header = ["run"] + [f"d{d} {g}" for d in days for g in ["all"] + [n for n, _, _ in RING_GROUPS]]
+    rows = []
+    for d in args.dirs:
+        pore, mature = {}, {}
+        with open(os.path.join(d, "regional.csv")) as f:
+            for r in csv.DictReader(f):
+                if r["kind"] != "ring" or int(r["replicate"]) != 0:
+                    continue
+                day, lo = int(r["day"]), float(r["lo_mm"])
+                for name, a, b in [("all", 0.0, 1e9)] + RING_GROUPS:
+                    if a <= lo < b:
+                        pore[day, name] = pore.get((day, name), 0) + int(r["pore_sites"])
+                        mature[day, name] = mature.get((day, name), 0) + int(r["mature_sites"])
+        row = [os.path.basename(d.rstrip("/"))]
+        for day in days:
+            for name in ["all"] + [n for n, _, _ in RING_GROUPS]:
+                p = pore.get((day, name), 0)
+                row.append(fmt(100.0 * mature[day, name] / p) if p else "-")
+        rows.append(row)
+    print(md_table(header, rows))
+    write_csv(args.csv, header, rows)
+
+
+def cmd_seeds(args):
+    days = [30, 60, 90, 120, 150]
+    by_design = {}
+    for d in args.dirs:
+        ev = read_json(os.path.join(d, "evaluation.json"))
+        with open(os.path.join(d, "timeseries.csv")) as f:
+            for r in csv.DictReader(f):
+                key = (ev["design"], d, int(r["replicate"]))
+                by_design.setdefault(ev["design"], {}).setdefault(key, {})[int(r["day"])] = float(
+                    r["ingrowth_percent"])
+    header = ["design", "replicates"] + [f"d{d} mean" for d in days] + [f"d{d} SD" for d in days]
+    rows = []
+    for name, reps in by_design.items():
+        row_m, row_s = [], []
+        for day in days:
+            v = [ts[day] for ts in reps.values() if day in ts]
+            if len(v) < 2:
+                row_m.append(fmt(v[0]) if v else "-")
+                row_s.append("-")
+                continue
+            m = sum(v) / len(v)
+            row_m.append(fmt(m))
+            row_s.append(fmt(math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)), 2))
+        rows.append([name, str(len(reps))] + row_m + row_s)
+    print(md_table(header, rows))
+    write_csv(args.csv, header, rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("stress", "ingrowth", "bands", "horizon", "curves"):
+    for name in ("stress", "ingrowth", "bands", "horizon", "curves", "rings", "seeds"):
         p = sub.add_parser(name)
         p.add_argument("dirs", nargs="+")
         p.add_argument("--csv", default="")
@@ -299,7 +359,7 @@ def main():
             p.add_argument("--svg", required=True)
     args = ap.parse_args()
     {"stress": cmd_stress, "ingrowth": cmd_ingrowth, "bands": cmd_bands, "horizon": cmd_horizon,
-     "curves": cmd_curves}[args.cmd](args)
+     "curves": cmd_curves, "rings": cmd_rings, "seeds": cmd_seeds}[args.cmd](args)
     return 0
 
 

@@ -36,13 +36,19 @@ core::Violation AbmOptions::validate() const {
           ">= 0");
   check.require(reduced_activity_after_days >= 0, "reduced_activity_after_days",
           reduced_activity_after_days, ">= 0 (0 = never)");
-  check.require(std::isfinite(marrow_seed_depth_mm) && marrow_seed_depth_mm >= 0.0,
-          "marrow_seed_depth_mm", marrow_seed_depth_mm, ">= 0 mm");
-  check.require(std::isfinite(periosteum_seed_length_mm), "periosteum_seed_length_mm",
-          periosteum_seed_length_mm, "finite (<= 0: whole bone segment)");
   check.require(std::isfinite(marrow_depth_mm), "marrow_depth_mm", marrow_depth_mm,
           "finite (<= 0: all marrow)");
-  check.require(seed_layer_spacing >= 1, "seed_layer_spacing", seed_layer_spacing, ">= 1");
+  return check.result();
+}
+
+core::Violation CellSources::validate() const {
+  core::FirstViolation check;
+  check.require(std::isfinite(marrow_seed_depth_mm) && marrow_seed_depth_mm >= 0.0 && marrow_seed_depth_mm <= 1e4,
+          "marrow_seed_depth_mm", marrow_seed_depth_mm, "in [0, 1e4] mm");
+  check.require(std::isfinite(periosteum_seed_length_mm) && periosteum_seed_length_mm <= 1e4,
+          "periosteum_seed_length_mm", periosteum_seed_length_mm, "finite, <= 1e4 mm (<= 0: whole bone segment)");
+  check.require(seed_layer_spacing >= 1 && seed_layer_spacing <= 1000, "seed_layer_spacing", seed_layer_spacing,
+          "an integer in [1, 1000]");
   return check.result();
 }
 

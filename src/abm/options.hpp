@@ -13,6 +13,29 @@ enum class EventRounding : std::uint8_t {
   kStochastic,  ///< floor(x) plus one more with probability frac(x): same mean, acts on small counts
 };
 
+/// Where the initial MSCs are placed (RegenerationModel::seed_initial_cells) and what the marrow's
+/// MSCs may do. The source paper names no cell source; the defaults are those of the group's public
+/// lattice-model code (shared/reference/mechanobiology.md §2b, 2020 version). A defect file's
+/// [cells] table sets them (defect::DefectSpec::cells).
+struct CellSources {
+  bool seed_marrow = true;            ///< MSCs in the marrow next to each bone end
+  double marrow_seed_depth_mm = 2.0;  ///< ... within this distance of each bone end [mm]
+  bool seed_periosteum = true;        ///< MSCs on the callus sites face-touching cortical bone
+  /// ... over this length from each bone end [mm]; <= 0: the whole bone segment (in practice the
+  /// callus sleeve over the bone end, the only callus that touches the cortex's outer surface).
+  double periosteum_seed_length_mm = 0.0;
+  int seed_layer_spacing = 3;         ///< marrow and periosteum seeded on every n-th z-layer from the bone end
+  /// MSCs on every cell-space site in front of each cut cortex (the gap-side layer face-touching
+  /// the cortical end face: the scaffold's outer pores and any callus there). Not in the public
+  /// code; an option for the paper's "MSCs concentrated along the cortical interface" (Fig. 5).
+  bool seed_cortical_end_faces = false;
+  /// MSCs on marrow sites migrate but neither proliferate nor differentiate (the public code, whose
+  /// marrow lies outside the FE domain). Off: the marrow is cell space like the callus.
+  bool marrow_cells_migrate_only = false;
+  /// The first rule broken, if any (keys: the member names).
+  core::Violation validate() const;
+};
+
 /// Every rate is per day; lengths in mm; times in days.
 struct AbmOptions {
   // --- Table 2 (per day) ---
@@ -64,14 +87,6 @@ struct AbmOptions {
   /// outside the tissue region (an MSC stepping there is removed, as in the public code, which keeps
   /// marrow MSCs only near the bone ends). <= 0 (default): all marrow is cell space.
   double marrow_depth_mm = 0.0;
-
-  // --- initial seeding (seed_initial_cells) ---
-  double marrow_seed_depth_mm = 2.0;  ///< marrow MSCs within this distance of each bone end [mm]
-  int seed_layer_spacing = 3;         ///< seed every n-th lattice layer (along z) from the bone end
-  /// Periosteal ring seeded over this length from each bone end [mm]; <= 0: the whole bone segment.
-  double periosteum_seed_length_mm = 0.0;
-  bool seed_marrow = true;
-  bool seed_periosteum = true;
 
   std::uint64_t seed = 1;  ///< random seed
 

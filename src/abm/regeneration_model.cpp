@@ -53,9 +53,10 @@ struct RegenerationModel::Scratch {
 };
 
 RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std::uint8_t> labels,
-                                     int fe_factor, const AbmOptions& options)
-    : lattice_(lattice), k_(fe_factor), options_(options), labels_(std::move(labels)) {
+                                     int fe_factor, const AbmOptions& options, const CellSources& sources)
+    : lattice_(lattice), k_(fe_factor), options_(options), sources_(sources), labels_(std::move(labels)) {
   core::throw_if_broken(options_.validate().nested("abm"), "abm options");
+  core::throw_if_broken(sources_.validate().nested("cells"), "cell sources");
   if (lattice_.nx <= 0 || lattice_.ny <= 0 || lattice_.nz <= 0 || !(lattice_.h > 0))
     throw std::invalid_argument("RegenerationModel: empty lattice or non-positive spacing");
   if (labels_.size() != lattice_.size())
@@ -373,10 +374,10 @@ SeedSummary RegenerationModel::seed_initial_cells() {
         if (labels_[lattice_.index(i, j, k)] == std::uint8_t(Label::kCortical)) return true;
     return false;
   };
-  const int spacing = options_.seed_layer_spacing;
-  const int marrow_layers = int(std::floor(options_.marrow_seed_depth_mm / lattice_.h + 1e-9));
-  const int perio_layers = options_.periosteum_seed_length_mm > 0
-                               ? int(std::floor(options_.periosteum_seed_length_mm / lattice_.h + 1e-9))
+  const int spacing = sources_.seed_layer_spacing;
+  const int marrow_layers = int(std::floor(sources_.marrow_seed_depth_mm / lattice_.h + 1e-9));
+  const int perio_layers = sources_.periosteum_seed_length_mm > 0
+                               ? int(std::floor(sources_.periosteum_seed_length_mm / lattice_.h + 1e-9))
                                : nz;
   const auto age = std::uint8_t(options_.initial_msc_age_days);
   auto seed = [&](std::size_t s) {
@@ -394,10 +395,10 @@ SeedSummary RegenerationModel::seed_initial_cells() {
         for (int i = 0; i < nx; ++i) {
           const std::size_t s = lattice_.index(i, j, k);
           const std::uint8_t l = labels_[s];
-          if (l == std::uint8_t(Label::kMarrow) && options_.seed_marrow && o < marrow_layers &&
+          if (l == std::uint8_t(Label::kMarrow) && sources_.seed_marrow && o < marrow_layers &&
               is_cell_space(s)) {
             summary.marrow_cells += seed(s);
-          } else if (l == std::uint8_t(Label::kCallus) && options_.seed_periosteum && o < perio_layers) {
+          } else if (l == std::uint8_t(Label::kCallus) && sources_.seed_periosteum && o < perio_layers) {
             const int c[3] = {i, j, k};
             const int dim[3] = {nx, ny, nz};
             bool on_bone = false;
@@ -412,6 +413,18 @@ SeedSummary RegenerationModel::seed_initial_cells() {
         }
     }
   }
+  if (sources_.seed_cortical_end_faces)
+    for (const BoneEnd& end : summary.ends) {
+      // The gap-side layer in front of the cut cortex: its cell-space sites that face-touch bone.
+      const int kg = end.layer - end.direction;
+      if (kg < 0 || kg >= nz) continue;
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const std::size_t s = lattice_.index(i, j, kg);
+          if (is_cell_space(s) && labels_[lattice_.index(i, j, end.layer)] == std::uint8_t(Label::kCortical))
+            summary.end_face_cells += seed(s);
+        }
+    }
   for (std::size_t s : sites_) tissue_[s] = std::uint8_t(matrix_of(Cell(cell_[s])));
   recount_elements();
   return summary;
@@ -451,7 +464,8 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
     eligible.clear();
     const auto min_age = std::uint8_t(options_.msc_min_age_days);
     for (const std::uint32_t s : msc)
-      if (age_[s] >= min_age && (!options_.differentiation_on_surfaces_only || (nbr_[s] & kSurfaceBit)))
+      if (age_[s] >= min_age && (!options_.differentiation_on_surfaces_only || (nbr_[s] & kSurfaceBit)) &&
+          !(sources_.marrow_cells_migrate_only && labels_[s] == std::uint8_t(Label::kMarrow)))
         eligible.push_back(s);
     const std::size_t n =
         std::min(events(options_.msc_differentiation * activity(day), eligible.size(), rng), eligible.size());
@@ -505,7 +519,9 @@ void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
     const std::uint32_t s = sites_[i];
-    if (cell_[s] != 0 && mark_[s] == 0) sc.by_type[cell_[s]].push_back(s);
+    if (cell_[s] != 0 && mark_[s] == 0 &&
+        !(sources_.marrow_cells_migrate_only && labels_[s] == std::uint8_t(Label::kMarrow)))
+      sc.by_type[cell_[s]].push_back(s);
   }
   const double act = activity(day);
   for (int t = 1; t < kNumCellTypes; ++t) {

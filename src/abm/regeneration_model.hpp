@@ -60,6 +60,7 @@ struct SeedSummary {
   std::vector<BoneEnd> ends;         ///< bone ends found (usually 2)
   std::size_t marrow_cells = 0;      ///< MSCs placed in marrow
   std::size_t periosteal_cells = 0;  ///< MSCs placed in the periosteal ring
+  std::size_t end_face_cells = 0;    ///< MSCs placed in front of the cortical end faces
 };
 
 /// Metrics of the current state (after the last material update).
@@ -78,12 +79,14 @@ class RegenerationModel {
   /// lattice: the site grid [mm]; labels: lattice.size() core::Label values; fe_factor k >= 1 with
   /// nx, ny, nz multiples of k. Validates the options and the shapes (throws core::InputError for
   /// options, std::invalid_argument for shapes). No cells are placed.
+  /// `sources` says where seed_initial_cells places MSCs and whether marrow MSCs only migrate.
   RegenerationModel(const core::Grid3& lattice, std::vector<std::uint8_t> labels, int fe_factor,
-                    const AbmOptions& options = {});
+                    const AbmOptions& options = {}, const CellSources& sources = {});
 
-  /// Places the initial MSCs: in the marrow on every seed_layer_spacing-th layer within
-  /// marrow_seed_depth_mm of each bone end, and on the periosteal ring (kCallus sites face-touching
-  /// kCortical, in z-layers that hold bone) on every seed_layer_spacing-th layer from each end.
+  /// Places the initial MSCs (CellSources): in the marrow on every seed_layer_spacing-th layer within
+  /// marrow_seed_depth_mm of each bone end, on the periosteal ring (kCallus sites face-touching
+  /// kCortical, in z-layers that hold bone) on every seed_layer_spacing-th layer from each end, and,
+  /// when asked, on the cell-space sites of the gap-side layer in front of each cortical end face.
   /// Bone ends are the cortical z-layers bounding a gap: a run of z-layers without cortical bone that
   /// has bone on both sides (runs reaching the lattice edge, e.g. void padding, are not gaps).
   SeedSummary seed_initial_cells();
@@ -165,6 +168,7 @@ class RegenerationModel {
   core::Grid3 elements_;
   int k_ = 1;
   AbmOptions options_;
+  CellSources sources_;
   int jumps_per_day_ = 0;
   std::array<std::int64_t, 6> offset_{};
 

@@ -46,6 +46,8 @@ struct EvaluateOptions {
   int days = evaluate::Fidelity{}.horizon_days;
   int replicates = 1;
   double element_mm = evaluate::Fidelity{}.fe_element_mm;
+  int fe_every_days = evaluate::Fidelity{}.fe_update_every_days;
+  int first_fe_day = evaluate::Fidelity{}.first_fe_update_day;
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
@@ -163,6 +165,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   ro.fidelity.horizon_days = opt.days;
   ro.fidelity.fe_element_mm = opt.element_mm;
   ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
+  ro.fidelity.fe_update_every_days = opt.fe_every_days;
+  ro.fidelity.first_fe_update_day = opt.first_fe_day;
   ro.elastic.threads = common.threads;
   ro.poro.strain = opt.strain == "engineering" ? fem::ShearStrainDefinition::kEngineering
                                                : fem::ShearStrainDefinition::kTensor;
@@ -172,7 +176,10 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   for (int d : opt.snapshot_days)
     if (d >= 0 && d <= opt.days) ro.snapshot_days.push_back(d);
   // The options own their rules; a broken one is named by the flag that set it.
-  throw_as_flag(ro.validate(), {{"horizon_days", "--days"}, {"fe_element_mm", "--element-mm"}});
+  throw_as_flag(ro.validate(), {{"horizon_days", "--days"},
+                                {"fe_element_mm", "--element-mm"},
+                                {"fe_update_every_days", "--fe-every-days"},
+                                {"first_fe_update_day", "--first-fe-day"}});
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_evaluation(design, spec, ro.fidelity, opt.checkpoint_every > 0,
@@ -197,7 +204,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
   std::ostringstream key_text;
   key_text << evaluate::kModelVersion << '|' << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
-           << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
+           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
@@ -359,10 +366,14 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   out["timing_s"] = {{"fe", first.fe_s}, {"abm", first.abm_s}, {"setup", first.setup_s},
                      {"total_per_replicate", first.evaluation.wall_time_s}, {"case_build", case_s}, {"io", io_s}};
   out["fe_solves"] = first.fe_solves;
+  out["seeded_msc"] = {{"marrow", first.seeded.marrow_cells},
+                       {"periosteum", first.seeded.periosteal_cells},
+                       {"cortical_end_faces", first.seeded.end_face_cells}};
   out["units"] = {{"stress", "MPa"}, {"length", "mm"}, {"time", "day"}};
   run.write_json("evaluation.json", out);
   run.write_manifest("evaluate", {{"design", common.input}, {"defect", opt.defect}, {"days", opt.days},
                                   {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
+                                  {"fe_every_days", opt.fe_every_days}, {"first_fe_day", opt.first_fe_day},
                                   {"seed", common.seed}, {"threads", common.threads}});
   if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
     std::fprintf(stderr, "warning: %s\n", e.c_str());
@@ -384,6 +395,9 @@ const bool registered = register_command(
            ->check(integer_in("--replicates", 1, 100))->capture_default_str();
        app.add_option("--element-mm", opt->element_mm, "FE element edge [mm] (lattice multiple)")
            ->check(finite_number("--element-mm"))->capture_default_str();
+       app.add_option("--fe-every-days", opt->fe_every_days, "days between FE updates (the paper: 1; the group's public code: 3)")
+           ->capture_default_str();
+       app.add_option("--first-fe-day", opt->first_fe_day, "day of the first FE update")->capture_default_str();
        opt->snapshot_option = app.add_option("--snapshot-days", opt->snapshot_days, "days of the tissue maps")
                                ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--strain", opt->strain, "octahedral shear strain definition")

@@ -116,6 +116,7 @@ core::Violation DefectSpec::validate() const {
   for (double len : lengths)
     if (len / mesh.lattice_mm < 2.0)
       fail(r, "mesh.lattice_mm", mesh.lattice_mm, "every length must span at least 2 lattice sites");
+  r.add(cells.validate(), "cells");
   return r.result();
 }
 
@@ -142,6 +143,13 @@ std::string fingerprint(const DefectSpec& s) {
       .add("scaffold.offset_mm", s.scaffold_offset_mm)
       .add("callus.thickness_mm", s.callus_thickness_mm)
       .add("callus.overlap_mm", s.callus_overlap_mm);
+  f.add("cells.seed_marrow", s.cells.seed_marrow)
+      .add("cells.marrow_seed_depth_mm", s.cells.marrow_seed_depth_mm)
+      .add("cells.seed_periosteum", s.cells.seed_periosteum)
+      .add("cells.periosteum_seed_length_mm", s.cells.periosteum_seed_length_mm)
+      .add("cells.seed_layer_spacing", s.cells.seed_layer_spacing)
+      .add("cells.seed_cortical_end_faces", s.cells.seed_cortical_end_faces)
+      .add("cells.marrow_cells_migrate_only", s.cells.marrow_cells_migrate_only);
   f.add("plate.width_mm", s.plate.width_mm)
       .add("plate.thickness_mm", s.plate.thickness_mm)
       .add("plate.length_mm", s.plate.length_mm)

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "abm/options.hpp"
 #include "core/violation.hpp"
 
 namespace fgs::defect {
@@ -78,6 +79,7 @@ struct DefectSpec {
   double callus_thickness_mm = 2.0;      ///< radial thickness of the callus around the scaffold
   double callus_overlap_mm = 0.0;        ///< the callus sleeve extends this far over each bone end
   bool marrow = true;                    ///< fill the canal of both segments with marrow (else void)
+  abm::CellSources cells;                ///< where the initial MSCs come from (the [cells] table)
   PlateSpec plate;
   ScrewSpec screws;
   Materials materials;

@@ -283,8 +283,8 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   t0 = Clock::now();
   abm::AbmOptions ao = opt.abm;
   ao.seed = fid.seed;
-  abm::RegenerationModel cells(model.lattice, model.labels, k, ao);
-  cells.seed_initial_cells();
+  abm::RegenerationModel cells(model.lattice, model.labels, k, ao, model.spec.cells);
+  run.seeded = cells.seed_initial_cells();
   std::deque<defect::ElementProperties> history{props0};
   // Properties of the lattice's tissue after each day: averaged in full on the loop's first day, then
   // updated on the elements the cells changed.

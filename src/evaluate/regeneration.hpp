@@ -82,6 +82,7 @@ struct RegenerationRun {
   std::vector<DayRecord> days;              ///< day 0..horizon
   std::vector<TissueSnapshot> snapshots;
   RegionalSeries regional;                  ///< ingrowth by region, day 0..horizon (evaluate/regional.hpp)
+  abm::SeedSummary seeded;                  ///< the initial MSCs by source (the defect's [cells])
   double fe_s = 0, abm_s = 0, setup_s = 0;  ///< wall time split [s]
   int fe_solves = 0;
   std::size_t fe_unknowns = 0;

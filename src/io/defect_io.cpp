@@ -67,6 +67,18 @@ DefectSpec read(const StrictDocument& doc) {
   s.callus_thickness_mm = callus.number("thickness_mm");
   s.callus_overlap_mm = callus.number("overlap_mm");
 
+  // Optional: the cell sources' defaults are abm::CellSources's.
+  if (const auto cells = root.table_opt("cells")) {
+    abm::CellSources& c = s.cells;
+    c.seed_marrow = cells->boolean_or("seed_marrow", c.seed_marrow);
+    c.marrow_seed_depth_mm = cells->number_or("marrow_seed_depth_mm", c.marrow_seed_depth_mm);
+    c.seed_periosteum = cells->boolean_or("seed_periosteum", c.seed_periosteum);
+    c.periosteum_seed_length_mm = cells->number_or("periosteum_seed_length_mm", c.periosteum_seed_length_mm);
+    c.seed_layer_spacing = cells->int_or("seed_layer_spacing", c.seed_layer_spacing);
+    c.seed_cortical_end_faces = cells->boolean_or("seed_cortical_end_faces", c.seed_cortical_end_faces);
+    c.marrow_cells_migrate_only = cells->boolean_or("marrow_cells_migrate_only", c.marrow_cells_migrate_only);
+  }
+
   const StrictTable plate = root.table("plate");
   s.plate.width_mm = plate.number("width_mm");
   s.plate.thickness_mm = plate.number("thickness_mm");
@@ -155,6 +167,13 @@ nlohmann::json defect_to_json(const defect::DefectSpec& s) {
                    {"height_mm", s.scaffold_height_mm},
                    {"offset_mm", s.scaffold_offset_mm}};
   j["callus"] = {{"thickness_mm", s.callus_thickness_mm}, {"overlap_mm", s.callus_overlap_mm}};
+  j["cells"] = {{"seed_marrow", s.cells.seed_marrow},
+                {"marrow_seed_depth_mm", s.cells.marrow_seed_depth_mm},
+                {"seed_periosteum", s.cells.seed_periosteum},
+                {"periosteum_seed_length_mm", s.cells.periosteum_seed_length_mm},
+                {"seed_layer_spacing", s.cells.seed_layer_spacing},
+                {"seed_cortical_end_faces", s.cells.seed_cortical_end_faces},
+                {"marrow_cells_migrate_only", s.cells.marrow_cells_migrate_only}};
   j["plate"] = {{"width_mm", s.plate.width_mm},
                 {"thickness_mm", s.plate.thickness_mm},
                 {"length_mm", s.plate.length_mm},

@@ -338,6 +338,64 @@ TEST(RegenerationModel, SeedingFindsBoneEndsMarrowAndPeriosteum) {
   EXPECT_EQ(total_cells(m), marrow + perio);
 }
 
+TEST(RegenerationModel, CorticalEndFaceSeedingFillsTheLayerInFrontOfEachCut) {
+  const Grid3 g = defect_grid();
+  const auto lab = defect_labels();
+  CellSources only_faces;
+  only_faces.seed_marrow = false;
+  only_faces.seed_periosteum = false;
+  only_faces.seed_cortical_end_faces = true;
+  RegenerationModel m(g, lab, 4, AbmOptions{}, only_faces);
+  const SeedSummary sum = m.seed_initial_cells();
+  EXPECT_EQ(sum.marrow_cells + sum.periosteal_cells, 0u);
+  // Bone ends at layers 19 (distal) and 80 (proximal): the gap-side layers 20 and 79, every cell-space
+  // site there whose bone-side neighbour is cortical, and nothing else.
+  std::size_t expected = 0;
+  for (int k : {20, 79})
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const std::size_t s = g.index(i, j, k);
+        const std::size_t bone_side = g.index(i, j, k == 20 ? 19 : 80);
+        const bool in_front = lab[bone_side] == L(Label::kCortical) &&
+                              (lab[s] == L(Label::kPore) || lab[s] == L(Label::kCallus));
+        EXPECT_EQ(m.cells()[s] == std::uint8_t(Cell::kMsc), in_front) << i << "," << j << "," << k;
+        expected += in_front;
+      }
+  EXPECT_GT(expected, 0u);
+  EXPECT_EQ(sum.end_face_cells, expected);
+  EXPECT_EQ(total_cells(m), expected);
+  // Off by default.
+  RegenerationModel d(g, lab, 4);
+  EXPECT_EQ(d.seed_initial_cells().end_face_cells, 0u);
+}
+
+TEST(RegenerationModel, MarrowCellsThatOnlyMigrateNeitherDivideNorDifferentiate) {
+  const Grid3 g = defect_grid();
+  const auto lab = defect_labels();
+  CellSources marrow_only;
+  marrow_only.seed_periosteum = false;
+  // No migration, so every cell stays on the marrow site it was seeded on; a mature-bone stimulus
+  // everywhere, so marrow MSCs would divide and differentiate.
+  const AbmOptions o = only(false, true, true, false);
+  auto run = [&](bool migrate_only) {
+    CellSources c = marrow_only;
+    c.marrow_cells_migrate_only = migrate_only;
+    RegenerationModel m(g, lab, 4, o, c);
+    const std::size_t seeded = m.seed_initial_cells().marrow_cells;
+    const std::vector<float> bone(m.element_grid().size(), 0.6f);
+    for (int day = 1; day <= 15; ++day) m.step(day, bone);
+    return std::pair{seeded, m};
+  };
+  const auto [seeded, passive] = run(true);
+  ASSERT_GT(seeded, 0u);
+  EXPECT_EQ(count(passive, Cell::kMsc), seeded);
+  EXPECT_EQ(total_cells(passive), seeded);
+  const auto [seeded_too, active] = run(false);  // the control: the same marrow cells act
+  EXPECT_EQ(seeded_too, seeded);
+  EXPECT_GT(total_cells(active), seeded);
+  EXPECT_LT(count(active, Cell::kMsc), total_cells(active));
+}
+
 TEST(RegenerationModel, BoneEndsIgnoreCutEndsAndPadding) {
   // Void padding above the proximal segment (as the defect model pads to an FE multiple): its cut
   // end is not a bone end. A lattice with bone only on one side has no bone end at all.

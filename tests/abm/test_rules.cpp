@@ -58,11 +58,18 @@ TEST(AbmOptions, ValidationNamesTheKey) {
   o.msc_apoptosis = 2;  // the first rule broken is reported
   EXPECT_EQ(o.validate().key, "msc_apoptosis");
   o = AbmOptions{};
-  o.seed_layer_spacing = 0;
-  EXPECT_EQ(o.validate().key, "seed_layer_spacing");
-  o = AbmOptions{};
   o.migration_speed_um_per_h = -1;
   EXPECT_EQ(o.validate().key, "migration_speed_um_per_h");
+}
+
+TEST(CellSources, ValidationNamesTheKey) {
+  CellSources c;
+  EXPECT_TRUE(c.validate().ok());
+  c.seed_layer_spacing = 0;
+  EXPECT_EQ(c.validate().key, "seed_layer_spacing");
+  c = CellSources{};
+  c.marrow_seed_depth_mm = -1;
+  EXPECT_EQ(c.validate().key, "marrow_seed_depth_mm");
 }
 
 }  // namespace

@@ -260,3 +260,27 @@ TEST(Regeneration, MinresAtTheProductionToleranceMatchesTheDirectSolverOnAPlated
         << "update " << u << ": " << other_band << " of " << stimulated;
   }
 }
+
+namespace {
+
+TEST(Regeneration, TheDefectsCellSourcesSeedTheRun) {
+  // The defect's [cells] reach the cell model: the default sources seed marrow and periosteum only;
+  // with the cortical end faces switched on, the run also seeds in front of each cut cortex and
+  // differs from the default one.
+  evaluate::RegenerationOptions o = tiny_options(1);
+  o.fidelity.horizon_days = 2;  // before the first FE update: the cells alone
+  o.snapshot_days = {};
+  const auto base = evaluate::run_regeneration(test::tiny_case(), o);
+  EXPECT_GT(base.seeded.marrow_cells, 0u);
+  EXPECT_EQ(base.seeded.end_face_cells, 0u);
+  evaluate::ScaffoldCase faces = test::tiny_case();
+  faces.model.spec.cells.seed_cortical_end_faces = true;
+  const auto with_faces = evaluate::run_regeneration(faces, o);
+  EXPECT_GT(with_faces.seeded.end_face_cells, 0u);
+  EXPECT_EQ(with_faces.seeded.marrow_cells, base.seeded.marrow_cells);
+  EXPECT_EQ(with_faces.seeded.periosteal_cells, base.seeded.periosteal_cells);
+  const auto msc = std::size_t(abm::Cell::kMsc);
+  EXPECT_GT(with_faces.days.front().cells[msc], base.days.front().cells[msc]);
+}
+
+}  // namespace

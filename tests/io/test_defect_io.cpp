@@ -89,3 +89,27 @@ TEST(DefectIo, JsonHoldsEveryValueInTheFileLayout) {
   EXPECT_EQ(j["load"]["moment_axis"][0], -1.0);
   EXPECT_EQ(j["mesh"]["fe_factor"], 5);
 }
+
+TEST(DefectIo, CellSourcesAreOptionalAndCheckedByTheirOwner) {
+  const fgs::defect::DefectSpec s = fgs::io::load_defect(kDefault);
+  const fgs::abm::CellSources defaults;
+  EXPECT_EQ(s.cells.seed_marrow, defaults.seed_marrow);
+  EXPECT_EQ(s.cells.marrow_seed_depth_mm, defaults.marrow_seed_depth_mm);
+  EXPECT_EQ(s.cells.seed_layer_spacing, defaults.seed_layer_spacing);
+  EXPECT_EQ(s.cells.seed_cortical_end_faces, defaults.seed_cortical_end_faces);
+  EXPECT_EQ(error_after("seed_layer_spacing = 3", "seed_layer_spacing = 0"),
+            "d.toml: key 'cells.seed_layer_spacing' = 0: an integer in [1, 1000]");
+  EXPECT_NE(error_after("seed_marrow = true", "seed_marrow = 1").find("'cells.seed_marrow'"), std::string::npos);
+  EXPECT_NE(error_after("seed_marrow = true", "seed_marow = true").find("cells.seed_marow"), std::string::npos);
+  // Without the table: the owner's defaults.
+  const std::string text = std::regex_replace(default_text(), std::regex(R"(\[cells\][^\[]*)"), "");
+  ASSERT_EQ(text.find("[cells]"), std::string::npos);
+  const fgs::defect::DefectSpec bare = fgs::io::parse_defect(text, "d.toml");
+  EXPECT_EQ(bare.cells.marrow_seed_depth_mm, defaults.marrow_seed_depth_mm);
+  EXPECT_EQ(fgs::defect::fingerprint(bare), fgs::defect::fingerprint(s));
+  // A switch is a model input: it changes the fingerprint (the cache and checkpoint keys).
+  fgs::defect::DefectSpec faces = s;
+  faces.cells.seed_cortical_end_faces = true;
+  EXPECT_NE(fgs::defect::fingerprint(faces), fgs::defect::fingerprint(s));
+  EXPECT_EQ(fgs::io::defect_to_json(faces)["cells"]["seed_cortical_end_faces"], true);
+}

@@ -186,6 +186,7 @@ TEST(StudyRun, EveryInputThatChangesAnOutcomeChangesTheCacheKey) {
       {"load.axial_N", [](study::Study& s) { s.defect.load.axial_N *= 2; }},
       {"materials.granulation.youngs_MPa", [](study::Study& s) { s.defect.materials.granulation.youngs_MPa *= 2; }},
       {"callus.overlap_mm", [](study::Study& s) { s.defect.callus_overlap_mm += 1; }},
+      {"cells.seed_cortical_end_faces", [](study::Study& s) { s.defect.cells.seed_cortical_end_faces = true; }},
       {"objectives", [](study::Study& s) { s.objectives[1] = "p99_von_mises"; }},
       {"constraints", [](study::Study& s) { s.constraints.push_back({"peak_von_mises", 500.0, std::nullopt}); }},
       {"fidelity.horizon_days", [](study::Study& s) { s.fidelity.fidelity.horizon_days += 3; }},

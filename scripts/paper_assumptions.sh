@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# Unstated assumptions of the paper, measured on its six designs (results/paper/README.md, "Cell
+# sources", "FE update interval" and "Seed spread"):
+#   cells  the two optional MSC sources of the defect's [cells] table, alone and together, and a
+#          10 mm periosteal sleeve (callus.overlap_mm), on the three radial designs and axial Type 1
+#          at day 60, and the end-face source at day 150;
+#   fe     an FE update every day (the paper) against every 3 days (the default), day 60, six designs;
+#   seeds  seeds 2 and 3 beside the seed-1 runs of scripts/paper_panels.sh: the axial designs to day
+#          150, the radial ones to day 60.
+#
+#   scripts/paper_assumptions.sh [cells|fe|seeds|tables]...   # default: all four; finished runs are skipped
+#
+# Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
+# results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
+# run uses 2 threads; about 70 minutes in all on 2 idle cores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN="${FGS_BIN:-build/src/cli/fgscaffold}"
+RUNS="${STUDY_DIR:-results/paper-runs}"
+S="$RUNS/assumptions"
+P="$RUNS/panels"
+DEFECT=designs/defects/ovine_femur_30mm.toml
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
+[ -x "$BIN" ] || { echo "no fgscaffold binary at $BIN (set FGS_BIN or build first)" >&2; exit 1; }
+mkdir -p "$S/defects" "$S/logs"
+
+# A copy of the default defect with one "key = value" line changed.
+variant() {  # name key value
+  sed -E "s/^($2 = )[^ #]+/\1$3/" "$DEFECT" > "$S/defects/$1.toml"
+  grep -q "^$2 = $3" "$S/defects/$1.toml" || { echo "no key $2 in $DEFECT" >&2; exit 1; }
+}
+faces_and_reservoir() {
+  variant faces_reservoir seed_cortical_end_faces true
+  sed -i -E "s/^(marrow_cells_migrate_only = )false/\1true/" "$S/defects/faces_reservoir.toml"
+}
+faces_and_sleeve() {
+  variant faces_sleeve10 seed_cortical_end_faces true
+  sed -i -E "s/^(overlap_mm = )5.0/\110.0/" "$S/defects/faces_sleeve10.toml"
+}
+
+run() {  # folder design days defect [flags...]
+  local out="$S/$1" design=$2 days=$3 defect=$4
+  shift 4
+  [ -f "$out/evaluation.json" ] ||
+    "$BIN" evaluate "designs/$design.toml" --defect "$defect" --days "$days" --threads 2 --quiet \
+      --checkpoint-every 0 --snapshot-days "30,$days" "$@" --out "$out" > "$S/logs/$(basename "$out").log" 2>&1
+}
+
+cells() {
+  variant faces seed_cortical_end_faces true
+  variant reservoir marrow_cells_migrate_only true
+  variant sleeve10 overlap_mm 10.0
+  faces_and_reservoir
+  faces_and_sleeve
+  for d in radial_uniform radial_type1 radial_type2 axial_type1; do
+    for v in faces reservoir faces_reservoir; do run "cells_${v}/$d" "$d" 60 "$S/defects/$v.toml"; done
+    run "cells_faces_d150/$d" "$d" 150 "$S/defects/faces.toml"
+  done
+  for d in radial_uniform radial_type1; do
+    for v in sleeve10 faces_sleeve10; do run "cells_${v}/$d" "$d" 60 "$S/defects/$v.toml"; done
+  done
+}
+
+fe() {
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    run "fe_every_day/$d" "$d" 60 "$DEFECT" --fe-every-days 1
+  done
+}
+
+seeds() {
+  for d in axial_uniform axial_type1 axial_type2; do run "seeds_2_3/$d" "$d" 150 "$DEFECT" --seed 2 --replicates 2; done
+  for d in radial_uniform radial_type1 radial_type2; do run "seeds_2_3/$d" "$d" 60 "$DEFECT" --seed 2 --replicates 2; done
+}
+
+tables() {
+  local T=scripts/horizon_table.py OUT=results/paper
+  local radial=(radial_uniform radial_type1 radial_type2 axial_type1)
+  local dirs=()
+  for d in "${radial[@]}"; do
+    dirs+=("$P/$d")
+    for v in faces reservoir faces_reservoir sleeve10 faces_sleeve10; do
+      [ -d "$S/cells_$v/$d" ] && dirs+=("$S/cells_$v/$d")
+    done
+    dirs+=("$S/cells_faces_d150/$d")
+  done
+  python3 "$T" rings "${dirs[@]}" --csv "$OUT/cell_sources_rings.csv"
+  local fe=() all=()
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    fe+=("$P/$d" "$S/fe_every_day/$d")
+    all+=("$P/$d" "$S/seeds_2_3/$d")
+  done
+  python3 "$T" ingrowth "${fe[@]}" --csv "$OUT/fe_interval_ingrowth.csv"
+  python3 "$T" seeds "${all[@]}" --csv "$OUT/seed_spread.csv"
+}
+
+[ $# -gt 0 ] || set -- cells fe seeds tables
+for step in "$@"; do
+  case $step in
+    cells|fe|seeds|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, tables)" >&2; exit 2 ;;
+  esac
+done
