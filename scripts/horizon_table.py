@@ -116,14 +116,16 @@ def elapsed_by_day(log_path):
 
 def cmd_stress(args):
     header = ["run", "element mm", "scaffold max", "scaffold p99.9", "scaffold p99", "element max",
-              "element p99.9", "element p99", "peak quadrant", "free dofs", "CG iterations", "solve s"]
+              "element p99.9", "element p99", "peak quadrant", "peak height mm", "free dofs", "CG iterations",
+              "solve s"]
     rows = []
     for d in args.dirs:
         s = read_json(os.path.join(d, "stress.json"))
         sv, ev, so = s["scaffold_von_mises"], s["element_von_mises"], s["solver"]
         rows.append([os.path.basename(d.rstrip("/")), s["element_mm"], fmt(sv["max_MPa"]), fmt(sv["p999_MPa"]),
                      fmt(sv["p99_MPa"]), fmt(ev["max_MPa"]), fmt(ev["p999_MPa"]), fmt(ev["p99_MPa"]),
-                     sv["peak_quadrant"], so["free_dofs"], so["iterations"], fmt(so["solve_s"])])
+                     sv["peak_quadrant"], fmt(sv["peak_height_mm"]) if "peak_height_mm" in sv else "-",
+                     so["free_dofs"], so["iterations"], fmt(so["solve_s"])])
     print(md_table(header, rows))
     write_csv(args.csv, header, rows)
 
@@ -147,6 +149,8 @@ def cmd_ingrowth(args):
         base = os.path.basename(d.rstrip("/"))
         if base not in (name, "."):
             name += f" ({base})"
+        else:  # a folder per variant holding one folder per design: name the variant
+            name += f" ({run_label(d)})"
         paper_s = ("3–4 / " + " / ".join(fmt(p, 0) for p in paper[1:])) if paper else "radial: close to each other"
         rows.append([name] + [fmt(ts[day]["ingrowth_percent"]) if day in ts else "-" for day in days] +
                     [fmt(ts[150]["immature_percent"]) if 150 in ts else "-", paper_s])
@@ -289,6 +293,11 @@ def cmd_curves(args):
 RING_GROUPS = [("centre", 0.0, 3.75), ("middle", 3.75, 7.5), ("outer", 7.5, 1e9)]
 
 
+def run_label(d):
+    """The variant of a run folder <variant>/<design>: its parent's name."""
+    return os.path.basename(os.path.dirname(os.path.abspath(d)))
+
+
 def cmd_rings(args):
     days = [30, 60, 90, 150]
     header = ["run"] + [f"d{d} {g}" for d in days for g in ["all"] + [n for n, _, _ in RING_GROUPS]]
@@ -304,7 +313,7 @@ def cmd_rings(args):
                     if a <= lo < b:
                         pore[day, name] = pore.get((day, name), 0) + int(r["pore_sites"])
                         mature[day, name] = mature.get((day, name), 0) + int(r["mature_sites"])
-        row = [os.path.basename(d.rstrip("/"))]
+        row = [f"{os.path.basename(d.rstrip('/'))} ({run_label(d)})"]
         for day in days:
             for name in ["all"] + [n for n, _, _ in RING_GROUPS]:
                 p = pore.get((day, name), 0)

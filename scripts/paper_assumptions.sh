@@ -3,7 +3,7 @@
 # sources", "FE update interval" and "Seed spread"):
 #   cells  the two optional MSC sources of the defect's [cells] table, alone and together, and a
 #          10 mm periosteal sleeve (callus.overlap_mm), on the three radial designs and axial Type 1
-#          at day 60, and the end-face source at day 150;
+#          at day 60 (the end-face source on all six), and the end-face source at day 150;
 #   fe     an FE update every day (the paper) against every 3 days (the default), day 60, six designs;
 #   seeds  seeds 2 and 3 beside the seed-1 runs of scripts/paper_panels.sh: the axial designs to day
 #          150, the radial ones to day 60.
@@ -52,6 +52,7 @@ cells() {
   variant sleeve10 overlap_mm 10.0
   faces_and_reservoir
   faces_and_sleeve
+  for d in axial_uniform axial_type2; do run "cells_faces/$d" "$d" 60 "$S/defects/faces.toml"; done
   for d in radial_uniform radial_type1 radial_type2 axial_type1; do
     for v in faces reservoir faces_reservoir; do run "cells_${v}/$d" "$d" 60 "$S/defects/$v.toml"; done
     run "cells_faces_d150/$d" "$d" 150 "$S/defects/faces.toml"
@@ -74,14 +75,14 @@ seeds() {
 
 tables() {
   local T=scripts/horizon_table.py OUT=results/paper
-  local radial=(radial_uniform radial_type1 radial_type2 axial_type1)
+  local radial=(radial_uniform radial_type1 radial_type2 axial_type1 axial_uniform axial_type2)
   local dirs=()
   for d in "${radial[@]}"; do
     dirs+=("$P/$d")
     for v in faces reservoir faces_reservoir sleeve10 faces_sleeve10; do
       [ -d "$S/cells_$v/$d" ] && dirs+=("$S/cells_$v/$d")
     done
-    dirs+=("$S/cells_faces_d150/$d")
+    [ -d "$S/cells_faces_d150/$d" ] && dirs+=("$S/cells_faces_d150/$d")
   done
   python3 "$T" rings "${dirs[@]}" --csv "$OUT/cell_sources_rings.csv"
   local fe=() all=()

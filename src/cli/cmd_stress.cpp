@@ -36,6 +36,7 @@ struct StressOptions {
   double tolerance = 1e-8;
   bool jacobi = false;
   bool no_vti = false;
+  double colour_max_MPa = 0.0;  // top of the maps' colour bar; 0: the design's peak
 };
 
 nlohmann::json report_json(const defect::StressReport& r) {
@@ -58,6 +59,9 @@ int run_stress(const CommonOptions& common, const StressOptions& opt) {
   const geometry::Design design = io::load_design(common.input);
   const defect::DefectSpec spec = io::load_defect(opt.defect);
   const int k = fe_factor_for(spec, opt.element_mm);
+  if (opt.colour_max_MPa < 0)
+    throw core::InputError("", "--colour-max-MPa", io::format_number(opt.colour_max_MPa),
+                           "must be >= 0 (0: the design's peak)");
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_stress(design, spec, k), core::memory_limit_bytes(), files);
@@ -90,7 +94,8 @@ int run_stress(const CommonOptions& common, const StressOptions& opt) {
   const int k0 = box.lo[2] / k, k1 = (box.hi[2] + k - 1) / k;
   const int jmid = cell_at(g, 1, c.model.scaffold_origin_mm[1] + 0.5 * g.h);
   const int imid = cell_at(g, 0, c.model.scaffold_origin_mm[0] + 0.5 * g.h);
-  const double vmax = a.report.max_MPa > 0 ? a.report.max_MPa : 1.0;
+  // A fixed top (--colour-max-MPa) makes maps of several designs comparable; values above it saturate.
+  const double vmax = opt.colour_max_MPa > 0 ? opt.colour_max_MPa : a.report.max_MPa > 0 ? a.report.max_MPa : 1.0;
   const int ppc = std::max(2, 600 / std::max(1, k1 - k0));
   const Section xz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, false, jmid, i0, i1, k0, k1);
   const Section yz = mid_section(g, a.scaffold_von_mises_MPa, a.scaffold_fraction, true, imid, j0, j1, k0, k1);
@@ -120,6 +125,9 @@ int run_stress(const CommonOptions& common, const StressOptions& opt) {
                      {"voxel_in_defect", c.voxel_porosity}};
   out["scaffold_von_mises"] = report_json(a.report);
   out["scaffold_von_mises"]["definition"] = "D(E_Ti, nu_Ti) applied to the element centre strain";
+  // Where along the scaffold the peak sits (the paper reports it by height): above its bottom face.
+  out["scaffold_von_mises"]["peak_height_mm"] = a.report.peak_mm[2] - c.model.scaffold_origin_mm[2];
+  out["maps_colour_max_MPa"] = vmax;
   out["element_von_mises"] = report_json(a.element_report);
   out["element_von_mises"]["definition"] = "rule-of-mixtures element stress D_mix eps";
   out["solver"] = {{"preconditioner", opt.jacobi ? "jacobi" : "multigrid"},
@@ -155,6 +163,9 @@ const bool registered = register_command(
            ->check(finite_number("--tolerance"))->capture_default_str();
        app.add_flag("--jacobi", opt->jacobi, "Jacobi-PCG instead of multigrid (for comparison)");
        app.add_flag("--no-vti", opt->no_vti, "skip the .vti field file");
+       app.add_option("--colour-max-MPa", opt->colour_max_MPa,
+                      "top of the stress maps' colour bar [MPa] (0: the design's peak; a common value compares designs)")
+           ->check(finite_number("--colour-max-MPa"))->capture_default_str();
        return [opt](const CommonOptions& common) { return run_stress(common, *opt); };
      }});
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_test_util.hpp"
+#include "plot/format.hpp"
 
 namespace {
 
@@ -37,7 +38,8 @@ TEST(StressCli, CoarseRealDefectGivesAConsistentReport) {
   const fs::path run = dir / "run";
   fs::remove_all(run);
   const Result r = run_exe("stress " + (fs::path(FGS_SOURCE_DIR) / "designs/axial_uniform.toml").string() +
-                               " --defect " + defect.string() + " --element-mm 1.0 --threads 2 --quiet --out " + run.string(),
+                               " --defect " + defect.string() + " --element-mm 1.0 --colour-max-MPa 150 --threads 2 --quiet --out " +
+                               run.string(),
                            dir / "stderr.txt");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"stress.json", "manifest.json", "stress_xz.png", "stress_yz.png", "fields.vti"})
@@ -62,6 +64,25 @@ TEST(StressCli, CoarseRealDefectGivesAConsistentReport) {
   EXPECT_NEAR(s["porosity"]["voxel_in_defect"].get<double>(), 0.45, 0.02);
   // The scaffold's peak is at the side away from the plate (+x), as in the paper.
   EXPECT_EQ(vm["peak_quadrant"].get<std::string>().rfind("+x", 0), 0u) << vm["peak_quadrant"];
+  // Its height above the scaffold's bottom face, which sits on the 20 mm distal segment (model z = 20).
+  EXPECT_GE(vm["peak_height_mm"].get<double>(), 0.0);
+  EXPECT_LE(vm["peak_height_mm"].get<double>(), 30.0);
+  EXPECT_NEAR(vm["peak_height_mm"].get<double>(), vm["peak_mm"][2].get<double>() - 20.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s["maps_colour_max_MPa"].get<double>(), 150.0);
+
+  // The paper's Figs. 7-8 layout: one row per stress run, x-z and y-z columns.
+  const fs::path panel = dir / "panel_stress.png";
+  fs::remove(panel);
+  const Result p = run_exe("panel " + dir.string() + " --kind stress --rows run --quiet --out " + panel.string(),
+                           dir / "stderr.txt");
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_EQ(fgs::plot::read_png(read_text(panel)).width, 36 + 2 * (320 + 8) + 8);  // two 320 px columns
+  const Result bad = run_exe("stress " + (fs::path(FGS_SOURCE_DIR) / "designs/axial_uniform.toml").string() +
+                                 " --defect " + defect.string() + " --colour-max-MPa -1 --quiet --out " + (dir / "bad").string(),
+                             dir / "stderr.txt");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("'--colour-max-MPa' = -1"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
 
   // Per element: where the element is titanium only, D(Ti) eps is the element's own stress.
   const std::string vti = read_text(run / "fields.vti");
