@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # The paper's tissue-map panels (Figs. 4-5 layout: rows = the three designs of a series, columns =
 # days 30/60/90/120/150) on the x-z and y-z sections through pore centres, for the axial and the
-# radial series, from six 150-day evaluate runs on the default (poroelastic) model.
+# radial series, from six 150-day evaluate runs on the default (poroelastic) model; and its stress
+# panels (Figs. 7-8 layout: rows = designs, columns = x-z and y-z mid-planes) from six day-0 stress
+# runs at 0.5 mm elements, all on one colour bar (0-120 MPa: the largest p99 of the six is 114 MPa,
+# so at most 1 % of any scaffold's volume saturates, and the low stresses of most struts still show).
 #
-#   scripts/paper_panels.sh          # the six runs (a finished run is skipped), then the four panels
+#   scripts/paper_panels.sh          # the twelve runs (a finished run is skipped), then the six panels
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/panels (default
 # results/paper-runs, not committed); the panels are copied to results/paper/. Two runs at a time on
@@ -36,4 +39,17 @@ for series in axial radial; do
       --out "$OUT/panel_${series}_${plane}.png"
   done
 done
-echo "panels in $OUT/panel_{axial,radial}_{xz,yz}.png"
+
+T="${STUDY_DIR:-results/paper-runs}/stress_maps"
+mkdir -p "$T/logs"
+for X in "${AXIAL[@]}" "${RADIAL[@]}"; do
+  [ -f "$T/$X/stress.json" ] ||
+    "$BIN" stress "designs/$X.toml" --element-mm 0.5 --colour-max-MPa 120 --no-vti --threads 2 --quiet \
+      --out "$T/$X" > "$T/logs/$X.log" 2>&1
+done
+for series in axial radial; do
+  if [ $series = axial ]; then rows=("${AXIAL[@]}"); else rows=("${RADIAL[@]}"); fi
+  "$BIN" panel "$T" --kind stress --rows "$(IFS=,; echo "${rows[*]}")" --quiet --out "$OUT/panel_${series}_stress.png"
+done
+python3 scripts/horizon_table.py stress "${AXIAL[@]/#/$T/}" "${RADIAL[@]/#/$T/}" --csv "$OUT/stress_maps.csv"
+echo "panels in $OUT/panel_{axial,radial}_{xz,yz,stress}.png"
