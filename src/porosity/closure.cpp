@@ -185,6 +185,24 @@ namespace {
 ClosureResult close_model(const Design& design, const ClosureOptions& options, double target);
 }  // namespace
 
+ClosureResult rebuild_solved(const Design& design, double value, double model_offset,
+                             const ClosureOptions& options) {
+  ClosureResult res;
+  res.design = design;
+  res.initial_value = get_slot(design);
+  res.design.closure.model_offset = model_offset;
+  set_slot(res.design, value);
+  if (auto v = validate(res.design); !v.ok())
+    throw std::invalid_argument("rebuilt closure: " + v.key + " = " + v.value + ": " + v.rule);
+  res.value = value;
+  res.target_porosity = design.closure.target_porosity;
+  res.model_target = res.target_porosity + model_offset;
+  res.model_porosity = model_porosity(res.design, options);
+  res.status = core::SolveStatus::kConverged;
+  res.solved = prepare(res.design);
+  return res;
+}
+
 core::Violation ClosureOptions::validate() const {
   core::FirstViolation check;
   // Cost grows with panels^2 (4 Gauss points each way per panel); 4096 is far past convergence.

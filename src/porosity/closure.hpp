@@ -65,4 +65,12 @@ double model_porosity(const geometry::Design& design, const ClosureOptions& opti
 /// designs: they come back with status kInfeasible and the limiting rule.
 ClosureResult close(const geometry::Design& design, const ClosureOptions& options = {});
 
+/// A closure solved in another process, rebuilt without solving: `design` (valid, unsolved) with its
+/// closure variable at `value` and its model offset at `model_offset` (the solved result's value and
+/// design.closure.model_offset), prepared, status kConverged, with its model porosity. Equal inputs
+/// give the solved result's design and prepared field bit for bit, which is all a case builder
+/// reads; the feasible interval, the voxel check and the Ceres report are not redone (left unset).
+ClosureResult rebuild_solved(const geometry::Design& design, double value, double model_offset,
+                             const ClosureOptions& options = {});
+
 }  // namespace fgs::porosity

@@ -190,6 +190,8 @@ std::string encode(std::uint64_t id, const EvaluationRequest& request) {
       .put(static_cast<std::int32_t>(request.fidelity))
       .put(static_cast<std::int32_t>(request.reference))
       .put_doubles(request.x)
+      .put(request.closure_value)
+      .put(request.closure_model_offset)
       .take();
 }
 
@@ -201,6 +203,8 @@ std::optional<std::pair<std::uint64_t, EvaluationRequest>> decode_request(
   request.fidelity = r.get<std::int32_t>();
   request.reference = r.get<std::int32_t>();
   request.x = r.get_doubles();
+  request.closure_value = r.get<double>();
+  request.closure_model_offset = r.get<double>();
   if (!r.complete()) return std::nullopt;
   return std::make_pair(id, std::move(request));
 }

@@ -76,13 +76,30 @@ search::Normalisation own_extremes(const std::vector<search::Record>& records,
 
 }  // namespace
 
+namespace {
+EvaluationRequest request_for(int level, std::span<const double> x, int reference,
+                              const porosity::ClosureResult& closure) {
+  EvaluationRequest r{level, std::vector<double>(x.begin(), x.end()), reference};
+  r.closure_value = closure.value;
+  r.closure_model_offset = closure.design.closure.model_offset;
+  return r;
+}
+}  // namespace
+
 search::Outcome serve_request(const Study& study, const ResolvedObjectives& resolved,
                               const DesignEvaluator& evaluator, const EvaluationRequest& request) {
   const Fidelity& f = request.fidelity == 1 && study.final_fidelity ? *study.final_fidelity : study.fidelity;
   const geometry::Design design = request.reference >= 0
                                       ? study.references.at(request.reference).design
                                       : apply_variables(study, request.x);
-  return evaluate_candidate(study, resolved, solve_candidate(design, candidate_closure_options(study)), f, evaluator);
+  const porosity::ClosureOptions closing = candidate_closure_options(study);
+  Candidate c;
+  if (std::isfinite(request.closure_value))  // closed by the requester: rebuilt, not solved again
+    c.closure = std::make_shared<const porosity::ClosureResult>(
+        porosity::rebuild_solved(design, request.closure_value, request.closure_model_offset, closing));
+  else
+    c = solve_candidate(design, closing);
+  return evaluate_candidate(study, resolved, c, f, evaluator);
 }
 
 StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
@@ -113,8 +130,12 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
     const Fidelity& f = level == 1 ? *study.final_fidelity : study.fidelity;
     search::Problem p = make_problem(study, resolved, f, evaluator, memo);
     if (options.remote)
-      p.evaluate = [&options, level](std::span<const double> x) {
-        return options.remote(EvaluationRequest{level, std::vector<double>(x.begin(), x.end()), -1});
+      p.evaluate = [&options, &memo, level](std::span<const double> x) {
+        // The memo's closure (the one the key and admissibility used) travels with the request; a
+        // candidate without a closure is infeasible here, as evaluate_candidate would find it.
+        const Candidate c = memo.get(x);
+        if (!c.ok()) return search::Outcome{.ok = false, .reason = c.reason};
+        return options.remote(request_for(level, x, -1, *c.closure));
       };
     return p;
   };
@@ -189,7 +210,7 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
     const std::string key = study_cache_key(study, c.solved(), {}, f);
     if (auto hit = cache.find(key)) return *hit;
     search::Outcome out =
-        options.remote ? options.remote(EvaluationRequest{level, {}, static_cast<int>(k)})
+        options.remote && c.ok() ? options.remote(request_for(level, {}, static_cast<int>(k), *c.closure))
                        : evaluate_candidate(study, resolved, c, f, evaluator);
     cache.store(key, out);
     return out;

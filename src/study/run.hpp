@@ -5,6 +5,7 @@
 #include <array>
 #include <functional>
 #include <optional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -93,6 +94,11 @@ struct EvaluationRequest {
   int fidelity = 0;            ///< 0: study.fidelity, 1: *study.final_fidelity
   std::vector<double> x;       ///< the candidate's variables (reference < 0)
   int reference = -1;          ///< index into study.references, or -1 for a candidate
+  /// The requester's converged closure of the design (porosity::rebuild_solved), so that the
+  /// evaluating process does not close it again: the closure variable's value (NaN: none sent,
+  /// close here) and the model offset the voxel check left.
+  double closure_value = std::numeric_limits<double>::quiet_NaN();
+  double closure_model_offset = 0.0;
 };
 
 /// Where a request is evaluated: serve_request in this process, or a farm of other processes that

@@ -36,6 +36,8 @@ TEST(MpiWire, RequestRoundTripKeepsEveryBit) {
   study::EvaluationRequest r;
   r.fidelity = 1;
   r.x = {0.1, -0.0, std::nextafter(1.0, 2.0), 1e-310, 2.6};
+  r.closure_value = std::nextafter(3.4, 4.0);
+  r.closure_model_offset = -0.0123;
   const std::string bytes = wire::encode(42, r);
   const auto back = wire::decode_request(bytes);
   ASSERT_TRUE(back);
@@ -45,6 +47,8 @@ TEST(MpiWire, RequestRoundTripKeepsEveryBit) {
   ASSERT_EQ(back->second.x.size(), r.x.size());
   for (std::size_t i = 0; i < r.x.size(); ++i)
     EXPECT_TRUE(same_bits(back->second.x[i], r.x[i])) << i;
+  EXPECT_TRUE(same_bits(back->second.closure_value, r.closure_value));
+  EXPECT_TRUE(same_bits(back->second.closure_model_offset, r.closure_model_offset));
 
   study::EvaluationRequest ref;
   ref.reference = 3;
@@ -52,6 +56,7 @@ TEST(MpiWire, RequestRoundTripKeepsEveryBit) {
   ASSERT_TRUE(ref_back);
   EXPECT_EQ(ref_back->second.reference, 3);
   EXPECT_TRUE(ref_back->second.x.empty());
+  EXPECT_TRUE(std::isnan(ref_back->second.closure_value)) << "no closure sent: the receiver closes it";
 }
 
 TEST(MpiWire, OutcomeRoundTrip) {

@@ -84,6 +84,29 @@ TEST(Closure, SolvedDesignClosesToTheSameValue) {
   EXPECT_EQ(again.voxel_corrections, 0);
 }
 
+TEST(Closure, ASolvedClosureRebuiltFromItsValueIsTheSameDesign) {
+  // What another process rebuilds from the value and model offset sent to it: the solved design and
+  // its prepared field bit for bit (here with a voxel correction, so the offset is not zero).
+  ClosureOptions opt;
+  opt.voxel_mm = 0.1;
+  for (const char* name : {"radial_type2", "axial_type1"}) {
+    const Design unsolved = paper(name);
+    const auto r = porosity::close(unsolved, opt);
+    ASSERT_EQ(r.status, core::SolveStatus::kConverged) << name;
+    const auto b = porosity::rebuild_solved(unsolved, r.value, r.design.closure.model_offset, opt);
+    ASSERT_EQ(b.status, core::SolveStatus::kConverged);
+    EXPECT_EQ(b.value, r.value);
+    EXPECT_EQ(b.design.lattice.cell_mm, r.design.lattice.cell_mm) << name;
+    EXPECT_EQ(b.design.closure.model_offset, r.design.closure.model_offset);
+    EXPECT_EQ(b.model_porosity, r.model_porosity) << name;
+    std::vector<std::uint8_t> rebuilt(r.voxel_grid.size(), 0);
+    voxelize(b.solved, r.voxel_grid, rebuilt);
+    EXPECT_EQ(rebuilt, r.voxel_labels) << name;
+  }
+  const auto r = porosity::close(paper("radial_type2"), opt);
+  EXPECT_NE(r.design.closure.model_offset, 0.0) << "the check above should cover a voxel correction";
+}
+
 TEST(Closure, RadialTypesNeedDifferentExtremes) {
   // What this generator needs (fixed cell size, graded strut thickness, struts >= 0.3 mm):
   // 1. With a linear radial blend, the paper's Type 1 extremes (1.85 -> 0.50 mm) cannot reach 45 %:

@@ -293,3 +293,36 @@ TEST(StudyRun, SeedsFromTheFirstSeedKeepTheirCountAndChangeTheKey) {
   EXPECT_NE(study::study_cache_key(s, nullptr, {}, s.fidelity),
             study::study_cache_key(shifted, nullptr, {}, shifted.fidelity));
 }
+
+TEST(StudyRun, ARequestCarryingItsClosureIsNotClosedAgain) {
+  // A farm's worker gets rank 0's closure with the request (value and model offset) and rebuilds it;
+  // it closes the design itself only when none came. The evaluator sees the design it was sent.
+  study::Study s = io::load_study((kStudies / "femur_axial_radial.toml").string());
+  s.closure_panels = 16;
+  const study::ResolvedObjectives resolved = study::resolve_objectives(s);
+  std::vector<double> cells;
+  const study::DesignEvaluator evaluator = [&cells](const porosity::ClosureResult& c, const evaluate::Fidelity& f) {
+    cells.push_back(c.design.lattice.cell_mm);
+    return stand_in(c.design, f, nullptr);
+  };
+  study::EvaluationRequest request;
+  request.x = {1.2, 2.0, 0.9};
+  const search::Outcome closed_here = study::serve_request(s, resolved, evaluator, request);
+  ASSERT_TRUE(closed_here.ok) << closed_here.reason;
+  ASSERT_EQ(cells.size(), 1u);
+  // The same request with the closure that closing gives: the same outcome, bit for bit.
+  const study::Candidate c = study::solve_candidate(study::apply_variables(s, request.x),
+                                                    study::candidate_closure_options(s));
+  ASSERT_TRUE(c.ok());
+  request.closure_value = c.closure->value;
+  request.closure_model_offset = c.closure->design.closure.model_offset;
+  const search::Outcome rebuilt = study::serve_request(s, resolved, evaluator, request);
+  EXPECT_EQ(rebuilt.objectives, closed_here.objectives);
+  ASSERT_EQ(cells.size(), 2u);
+  EXPECT_EQ(cells[1], cells[0]);
+  // A value that closing would not give is evaluated as sent: nothing was solved again.
+  request.closure_value = c.closure->value * 1.01;
+  (void)study::serve_request(s, resolved, evaluator, request);
+  ASSERT_EQ(cells.size(), 3u);
+  EXPECT_EQ(cells[2], c.closure->value * 1.01);
+}
