@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
         search::BayesOptions bo = study.bayes;
         bo.max_evaluations = bayes_evals;
         bo.threads = threads;
+        bo.seed = seed;  // --seed draws the search's initial design and pool as it draws the samplers'
         if (batch_size > 0) bo.batch_size = batch_size;
         if (initial_samples >= -1) bo.initial_samples = initial_samples;
         r = search::bayes_front(problem, {0, 1}, bo, &cache, report);
