@@ -11,7 +11,7 @@ namespace {
 
 // Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
 // records (RegionalSeries). Older files are ignored (a fresh start).
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '5'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '6'};
 
 class Writer {
  public:
@@ -126,6 +126,8 @@ std::string encode_checkpoint(const RegenerationState& s, const std::string& key
   }
   w.pod(std::int32_t(run.fe_solves));
   w.pod(std::uint64_t(run.fe_unknowns));
+  for (std::size_t n : {run.seeded.marrow_cells, run.seeded.periosteal_cells, run.seeded.end_face_cells})
+    w.pod(std::uint64_t(n));
   w.vec(run.regional.bins);  // RegionBin is trivially copyable, without padding
   w.pod(run.regional.front_threshold);
   w.vec(run.regional.mature);
@@ -175,6 +177,9 @@ std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, con
     }
     run.fe_solves = r.pod<std::int32_t>();
     run.fe_unknowns = r.pod<std::uint64_t>();
+    run.seeded.marrow_cells = r.pod<std::uint64_t>();
+    run.seeded.periosteal_cells = r.pod<std::uint64_t>();
+    run.seeded.end_face_cells = r.pod<std::uint64_t>();
     run.regional.bins = r.vec<RegionBin>();
     run.regional.front_threshold = r.pod<double>();
     run.regional.mature = r.vec<std::uint64_t>();

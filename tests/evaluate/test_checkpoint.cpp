@@ -35,6 +35,8 @@ RegenerationState sample_state() {
   s.run.days[2].pore_band_fractions[1] = 0.25;
   s.run.snapshots.push_back({0, fgs::evaluate::SectionPlane::kYZ, 1.75, 2, 1, {3, 4}});
   s.run.fe_solves = 4;
+  s.run.seeded.marrow_cells = 123;
+  s.run.seeded.end_face_cells = 7;
   s.run.regional.bins = {{fgs::evaluate::RegionKind::kEnd, 0, 0.0, 1.0, 40}, {fgs::evaluate::RegionKind::kRing, 0, 0.0, 0.75, 40}};
   s.run.regional.front_threshold = 0.4;
   s.run.regional.mature = {0, 0, 1, 2, 30, 7};  // days 0..2
@@ -70,6 +72,8 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->run.regional.front_threshold, 0.4);
   EXPECT_EQ(back->run.regional.mature, s.run.regional.mature);
   EXPECT_EQ(back->run.fe_solves, 4);
+  EXPECT_EQ(back->run.seeded.marrow_cells, 123u);
+  EXPECT_EQ(back->run.seeded.end_face_cells, 7u);
 }
 
 TEST(Checkpoint, OtherRunOrTruncatedFileIsIgnored) {
