@@ -4,7 +4,8 @@
 #   cells  the two optional MSC sources of the defect's [cells] table, alone and together, and a
 #          10 mm periosteal sleeve (callus.overlap_mm), on the three radial designs and axial Type 1
 #          at day 60 (the end-face source on all six), and the end-face source at day 150;
-#   fe     an FE update every day (the paper) against every 3 days (the default), day 60, six designs;
+#   fe     an FE update every day (the paper) against every 3 days (the default), day 60, six designs,
+#          and day 150 for axial Type 2 and radial Type 1;
 #   seeds  seeds 2 and 3 beside the seed-1 runs of scripts/paper_panels.sh: the axial designs to day
 #          150, the radial ones to day 60.
 #
@@ -12,7 +13,7 @@
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
-# run uses 2 threads; about 70 minutes in all on 2 idle cores.
+# run uses 2 threads; about 85 minutes in all on 2 idle cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN="${FGS_BIN:-build/src/cli/fgscaffold}"
@@ -66,6 +67,7 @@ fe() {
   for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
     run "fe_every_day/$d" "$d" 60 "$DEFECT" --fe-every-days 1
   done
+  for d in axial_type2 radial_type1; do run "fe_every_day_d150/$d" "$d" 150 "$DEFECT" --fe-every-days 1; done
 }
 
 seeds() {
@@ -88,6 +90,7 @@ tables() {
   local fe=() all=()
   for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
     fe+=("$P/$d" "$S/fe_every_day/$d")
+    [ -d "$S/fe_every_day_d150/$d" ] && fe+=("$S/fe_every_day_d150/$d")
     all+=("$P/$d" "$S/seeds_2_3/$d")
   done
   python3 "$T" ingrowth "${fe[@]}" --csv "$OUT/fe_interval_ingrowth.csv"
