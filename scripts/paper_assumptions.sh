@@ -25,18 +25,16 @@ export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 [ -x "$BIN" ] || { echo "no fgscaffold binary at $BIN (set FGS_BIN or build first)" >&2; exit 1; }
 mkdir -p "$S/defects" "$S/logs"
 
-# A copy of the default defect with one "key = value" line changed.
-variant() {  # name key value
-  sed -E "s/^($2 = )[^ #]+/\1$3/" "$DEFECT" > "$S/defects/$1.toml"
-  grep -q "^$2 = $3" "$S/defects/$1.toml" || { echo "no key $2 in $DEFECT" >&2; exit 1; }
-}
-faces_and_reservoir() {
-  variant faces_reservoir seed_cortical_end_faces true
-  sed -i -E "s/^(marrow_cells_migrate_only = )false/\1true/" "$S/defects/faces_reservoir.toml"
-}
-faces_and_sleeve() {
-  variant faces_sleeve10 seed_cortical_end_faces true
-  sed -i -E "s/^(overlap_mm = )5.0/\110.0/" "$S/defects/faces_sleeve10.toml"
+# A copy of the default defect with "key = value" lines changed (every key must occur).
+variant() {  # name key value [key value]...
+  local out="$S/defects/$1.toml"
+  shift
+  cp "$DEFECT" "$out"
+  while [ $# -ge 2 ]; do
+    sed -i -E "s/^($1 = )[^ #]+/\1$2/" "$out"
+    grep -q "^$1 = $2" "$out" || { echo "no key $1 in $DEFECT" >&2; exit 1; }
+    shift 2
+  done
 }
 
 run() {  # folder design days defect [flags...]
@@ -51,8 +49,8 @@ cells() {
   variant faces seed_cortical_end_faces true
   variant reservoir marrow_cells_migrate_only true
   variant sleeve10 overlap_mm 10.0
-  faces_and_reservoir
-  faces_and_sleeve
+  variant faces_reservoir seed_cortical_end_faces true marrow_cells_migrate_only true
+  variant faces_sleeve10 seed_cortical_end_faces true overlap_mm 10.0
   for d in axial_uniform axial_type2; do run "cells_faces/$d" "$d" 60 "$S/defects/faces.toml"; done
   for d in radial_uniform radial_type1 radial_type2 axial_type1; do
     for v in faces reservoir faces_reservoir; do run "cells_${v}/$d" "$d" 60 "$S/defects/$v.toml"; done
