@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -60,31 +61,26 @@ study::Study load_checked_study(const CommonOptions& common, bool no_final) {
 
 /// SIGINT / SIGTERM during a study: the search's evaluations run inside parallel loops that cannot be
 /// unwound, and every completed evaluation is already a flushed record of the journal. So a watcher
-/// polls for the stop request, seals the journal (no record half-written), says how to resume and
-/// ends the process; the evaluations in flight are dropped and the run folder, written only at the
-/// end, is not started. The same command resumes from the journal. A second signal ends the process
-/// at once (core::install_stop_handlers).
-class JournalStopWatch {
+/// polls for the stop request on a thread of its own and hands the signal to `on_stop`, which seals
+/// what it owns, says how to resume and ends the process; the evaluations in flight are dropped and
+/// the run folder, written only at the end, is not started. The same command resumes from the
+/// journal. A second signal ends the process at once (core::install_stop_handlers).
+class StopWatch {
  public:
-  JournalStopWatch(const CommonOptions& common, search::FileCache& cache)
-      : thread_([this, &common, &cache] {
+  explicit StopWatch(std::function<void(int)> on_stop)
+      : thread_([this, on_stop = std::move(on_stop)] {
           while (!done_.load()) {
             if (const int sig = core::stop_signal(); sig != 0) {
-              cache.seal();
-              std::fprintf(stderr,
-                           "\nfgscaffold: %s stopped by %s: every completed evaluation is in the journal %s "
-                           "(the evaluations in flight are dropped); resume with the same command: %s\n",
-                           common.subcommand.c_str(), sig == SIGINT ? "SIGINT" : "SIGTERM",
-                           cache.path().string().c_str(), common.resume_command.c_str());
+              on_stop(sig);
               std::fflush(stderr);
               std::_Exit(128 + sig);
             }
             std::this_thread::sleep_for(std::chrono::milliseconds(50));
           }
         }) {}
-  JournalStopWatch(const JournalStopWatch&) = delete;
-  JournalStopWatch& operator=(const JournalStopWatch&) = delete;
-  ~JournalStopWatch() {
+  StopWatch(const StopWatch&) = delete;
+  StopWatch& operator=(const StopWatch&) = delete;
+  ~StopWatch() {
     done_.store(true);
     thread_.join();
   }
@@ -93,6 +89,8 @@ class JournalStopWatch {
   std::atomic<bool> done_{false};
   std::thread thread_;
 };
+
+const char* signal_name(int sig) { return sig == SIGINT ? "SIGINT" : "SIGTERM"; }
 
 /// Run `study` in this process (evaluations on its threads, or on `farm`'s workers), with the cache
 /// and the run folder of this process.
@@ -108,7 +106,14 @@ int run_here(const CommonOptions& common, const study::Study& study, bool pareto
   const io::RunLock folder_lock(out_dir);
   const io::RunLock journal_lock(cache_path, "--cache", io::RunLock::Claim::kFile);
   search::FileCache cache(cache_path);
-  const JournalStopWatch stop_watch(common, cache);
+  const StopWatch stop_watch([&](int sig) {
+    cache.seal();
+    std::fprintf(stderr,
+                 "\nfgscaffold: %s stopped by %s: every completed evaluation is in the journal %s "
+                 "(the evaluations in flight are dropped); resume with the same command%s: %s\n",
+                 common.subcommand.c_str(), signal_name(sig), cache.path().string().c_str(),
+                 farm ? ", under the same MPI launch" : "", common.resume_command.c_str());
+  });
   const std::size_t foreign = cache.count_keys(
       [&study](const std::string& key) { return study::is_foreign_cache_key(study, key); });
   if (foreign > 0)
@@ -236,6 +241,18 @@ int run_on_farm(const CommonOptions& common, bool pareto, const std::string& cac
   }
 
   if (session.rank() != 0) {
+    // A worker owns no file: on a signal it drops its evaluations in flight and ends, which ends the
+    // job. It first leaves rank 0 a grace period: when the whole job was signalled (mpirun passes a
+    // scheduler's SIGTERM to every rank), rank 0 seals the journal within its 50 ms poll and exits,
+    // and mpirun then ends this rank; a worker that ended at once could get rank 0 killed first.
+    core::quiet_stop_note();
+    const StopWatch stop_watch([&](int sig) {
+      std::fprintf(stderr, "\nfgscaffold: %s worker rank %d stopped by %s (its evaluations in flight are dropped; "
+                           "rank 0 keeps the journal)\n",
+                   common.subcommand.c_str(), session.rank(), signal_name(sig));
+      std::fflush(stderr);
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+    });
     study::wire::Hello hello;
     hello.ok = study.has_value();
     hello.slots = common.threads > 0 ? common.threads : omp_get_max_threads();

@@ -9,6 +9,7 @@ namespace fgs::core {
 
 namespace {
 std::atomic<int> g_signal{0};
+std::atomic<bool> g_quiet{false};
 static_assert(std::atomic<int>::is_always_lock_free, "the flag is set from a signal handler");
 
 void on_signal(int sig) {
@@ -18,6 +19,7 @@ void on_signal(int sig) {
     ::raise(sig);
     return;
   }
+  if (g_quiet.load()) return;
   static const char note[] =
       "\nfgscaffold: stopping at the next clean point (send the signal again to stop at once)\n";
   [[maybe_unused]] const ssize_t n = ::write(2, note, sizeof note - 1);
@@ -32,6 +34,8 @@ void install_stop_handlers() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 }
+
+void quiet_stop_note() { g_quiet.store(true); }
 
 int stop_signal() { return g_signal.load(); }
 void request_stop(int signal) { g_signal.store(signal); }

@@ -6,6 +6,8 @@ namespace fgs::core {
 /// Install the handlers: the first SIGINT or SIGTERM records a stop request and prints one line; a
 /// second one ends the process at once (the default action of that signal).
 void install_stop_handlers();
+/// Leave out that line (the ranks of an MPI farm other than rank 0, whose own line says what happens).
+void quiet_stop_note();
 /// The signal that asked to stop (SIGINT, SIGTERM), or 0 if none.
 int stop_signal();
 /// True once a stop was requested.

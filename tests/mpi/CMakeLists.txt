@@ -37,7 +37,8 @@ if(FGS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
     set_tests_properties(MpiRun.${name} PROPERTIES RESOURCE_LOCK mpi_ranks TIMEOUT 120)
   endforeach()
   foreach(name ThreeRanksGiveTheThreadedRun OneRankIsTheThreadedRun KilledWorkerResumesToTheSameFront
-               KilledRankZeroResumesToTheSameFront)
+               KilledRankZeroResumesToTheSameFront SigtermToTheJobSealsTheJournalAndTheSameCommandResumes
+               SigtermToAWorkerEndsTheJobAndTheSameCommandResumes)
     add_test(NAME MpiRun.${name} COMMAND test_mpi_run --gtest_filter=MpiRun.${name})
     set_tests_properties(MpiRun.${name} PROPERTIES FIXTURES_REQUIRED mpi_baseline
                          RESOURCE_LOCK mpi_ranks TIMEOUT 300)

@@ -110,10 +110,12 @@ pid_t rank_pid(pid_t mpirun, int rank) {
   return 0;
 }
 
-/// Start the MPI run into `out`, SIGKILL rank `victim` once the journal holds `after` records, wait
-/// for the job to end; then run the same command again to the end. Returns the records the killed
-/// job left.
-std::size_t kill_and_resume(const fs::path& out, int victim, std::size_t after) {
+constexpr int kMpirun = -1;  // kill_and_resume's victim: mpirun itself (as a scheduler signals a job)
+
+/// Start the MPI run into `out`, send `sig` to rank `victim` (or to mpirun) once the journal holds
+/// `after` records, wait for the job to end; then run the same command again to the end. Returns
+/// the records the killed job left; its log is out + "-killed.log".
+std::size_t kill_and_resume(const fs::path& out, int victim, std::size_t after, int sig = SIGKILL) {
   fs::remove_all(out);
   fs::remove(out.string() + ".cache");
   fs::create_directories(kRoot);
@@ -130,8 +132,8 @@ std::size_t kill_and_resume(const fs::path& out, int victim, std::size_t after) 
   while (std::chrono::steady_clock::now() < deadline) {
     if (waitpid(mpirun, &status, WNOHANG) == mpirun) break;  // ended before the kill: a failure
     if (journal_records(cache).first >= after) {
-      if (const pid_t pid = rank_pid(mpirun, victim)) {
-        kill(pid, SIGKILL);
+      if (const pid_t pid = victim == kMpirun ? mpirun : rank_pid(mpirun, victim)) {
+        kill(pid, sig);
         killed = true;
         waitpid(mpirun, &status, 0);
         break;
@@ -203,6 +205,38 @@ TEST(MpiRun, KilledWorkerResumesToTheSameFront) {
   EXPECT_NE(resumed.find("resuming: " + std::to_string(left) + " cached evaluations"),
             std::string::npos)
       << resumed;
+}
+
+// A scheduler's SIGTERM goes to mpirun, which passes it to every rank: rank 0 seals the journal and
+// says how to resume, the workers end at once (their evaluations in flight dropped), and the same
+// command finishes the study with nothing lost or repeated.
+TEST(MpiRun, SigtermToTheJobSealsTheJournalAndTheSameCommandResumes) {
+  const fs::path out = kRoot / "sigterm-job";
+  const std::size_t left = kill_and_resume(out, kMpirun, 5, SIGTERM);
+  const std::string log = read(out.string() + "-killed.log");
+  EXPECT_NE(log.find("pareto stopped by SIGTERM: every completed evaluation is in the journal"), std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("stopping at the next clean point"), log.rfind("stopping at the next clean point"))
+      << "more than one rank announced the stop:\n" << log;
+  expect_same_run(out);
+  const auto [records, keys] = journal_records(out.string() + ".cache");
+  EXPECT_EQ(records, keys);
+  EXPECT_EQ(records, journal_records(kBaseline.string() + ".cache").first);
+  EXPECT_NE(read(out.string() + "-resumed.log").find("resuming: " + std::to_string(left) + " cached evaluations"),
+            std::string::npos);
+}
+
+// A SIGTERM to one worker alone (its node reclaimed) ends that worker at once, and with it the job;
+// the journal keeps every completed evaluation.
+TEST(MpiRun, SigtermToAWorkerEndsTheJobAndTheSameCommandResumes) {
+  const fs::path out = kRoot / "sigterm-worker";
+  kill_and_resume(out, 2, 5, SIGTERM);
+  const std::string log = read(out.string() + "-killed.log");
+  EXPECT_NE(log.find("pareto worker rank 2 stopped by SIGTERM"), std::string::npos) << log;
+  expect_same_run(out);
+  const auto [records, keys] = journal_records(out.string() + ".cache");
+  EXPECT_EQ(records, keys);
+  EXPECT_EQ(records, journal_records(kBaseline.string() + ".cache").first);
 }
 
 TEST(MpiRun, KilledRankZeroResumesToTheSameFront) {
