@@ -122,7 +122,10 @@ def cmd_stress(args):
     for d in args.dirs:
         s = read_json(os.path.join(d, "stress.json"))
         sv, ev, so = s["scaffold_von_mises"], s["element_von_mises"], s["solver"]
-        rows.append([os.path.basename(d.rstrip("/")), s["element_mm"], fmt(sv["max_MPa"]), fmt(sv["p999_MPa"]),
+        name = os.path.basename(d.rstrip("/"))
+        if s.get("design", name) != name and not name.startswith(s["design"]):  # a variant design
+            name = s["design"]
+        rows.append([name, s["element_mm"], fmt(sv["max_MPa"]), fmt(sv["p999_MPa"]),
                      fmt(sv["p99_MPa"]), fmt(ev["max_MPa"]), fmt(ev["p999_MPa"]), fmt(ev["p99_MPa"]),
                      sv["peak_quadrant"], fmt(sv["peak_height_mm"]) if "peak_height_mm" in sv else "-",
                      so["free_dofs"], so["iterations"], fmt(so["solve_s"])])
@@ -137,6 +140,11 @@ PAPER_INGROWTH = {  # mechanobiology.md section 1, read off the paper's Figure 6
 }
 
 
+def paper_ingrowth(name):
+    """The paper's points of a design, or of the design a variant is named after ("axial_type1_cellgraded")."""
+    return next((v for k, v in PAPER_INGROWTH.items() if name == k or name.startswith(k + "_")), None)
+
+
 def cmd_ingrowth(args):
     days = [30, 60, 90, 120, 150]
     header = ["design"] + [f"d{d}" for d in days] + ["immature d150", "paper d30-d150"]
@@ -145,7 +153,7 @@ def cmd_ingrowth(args):
         ev = read_json(os.path.join(d, "evaluation.json"))
         ts = read_timeseries(d)
         name = ev["design"]
-        paper = PAPER_INGROWTH.get(name)
+        paper = paper_ingrowth(name)
         base = os.path.basename(d.rstrip("/"))
         if base not in (name, "."):
             name += f" ({base})"
@@ -278,7 +286,7 @@ def cmd_curves(args):
         dash = ' stroke-dasharray="6,3"' if name.startswith("radial") else ""
         pts = " ".join(f"{X(x):.1f},{Y(y):.1f}" for x, y in zip(days, vals))
         o.append(f'<polyline points="{pts}" fill="none" stroke="{c}" stroke-width="2"{dash}/>')
-        for j, pv in enumerate(PAPER_INGROWTH.get(name, [])):
+        for j, pv in enumerate(paper_ingrowth(name) or []):
             o.append(f'<circle cx="{X(30 * (j + 1)):.1f}" cy="{Y(pv):.1f}" r="4" fill="none" stroke="{c}" '
                      f'stroke-width="2"/>')
         ly = T + 20 + 20 * i

@@ -7,9 +7,12 @@
 #   fe     an FE update every day (the paper) against every 3 days (the default), day 60, six designs,
 #          and day 150 for axial Type 2 and radial Type 1;
 #   seeds  seeds 2 and 3 beside the seed-1 runs of scripts/paper_panels.sh: the axial designs to day
-#          150, the radial ones to day 60.
+#          150, the radial ones to day 60;
+#   grading the four graded designs cell-graded at a fixed strut ratio (the closure solves the ratio)
+#          instead of strut-graded at a fixed cell, to day 150 (the uniform designs are the same
+#          lattice either way), and their day-0 stress at 0.5 mm elements.
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|tables]...   # default: all four; finished runs are skipped
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tables]...   # default: all five; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
@@ -37,12 +40,13 @@ variant() {  # name key value [key value]...
   done
 }
 
-run() {  # folder design days defect [flags...]
-  local out="$S/$1" design=$2 days=$3 defect=$4
+run() {  # folder design days defect [flags...]; design: a name in designs/ or a path
+  local out="$S/$1" log="$S/logs/${1//\//_}.log" design=$2 days=$3 defect=$4
   shift 4
+  [ -f "$design" ] || design="designs/$design.toml"
   [ -f "$out/evaluation.json" ] ||
-    "$BIN" evaluate "designs/$design.toml" --defect "$defect" --days "$days" --threads 2 --quiet \
-      --checkpoint-every 0 --snapshot-days "30,$days" "$@" --out "$out" > "$S/logs/$(basename "$out").log" 2>&1
+    "$BIN" evaluate "$design" --defect "$defect" --days "$days" --threads 2 --quiet \
+      --checkpoint-every 0 --snapshot-days "${SNAPSHOTS:-30,$days}" "$@" --out "$out" > "$log" 2>&1
 }
 
 cells() {
@@ -73,6 +77,31 @@ seeds() {
   for d in radial_uniform radial_type1 radial_type2; do run "seeds_2_3/$d" "$d" 60 "$DEFECT" --seed 2 --replicates 2; done
 }
 
+# A cell-graded copy of designs/<name>.toml: graded cell size at a fixed strut ratio, which the closure
+# solves (for the cubic lattice a fixed ratio is a fixed local porosity, so every region is 45 % porous).
+cell_graded() {  # name
+  local out="$S/designs/$1_cellgraded.toml"
+  mkdir -p "$S/designs"
+  sed -E -e 's/^grading = "strut"/grading = "cell"/' \
+    -e 's/^cell_mm = [0-9.]+.*/strut_ratio = 0.53     # initial guess: the closure solves it/' \
+    -e 's/^variable = "cell_size"/variable = "strut_ratio"/' -e "s/^name = \"$1\"/name = \"$1_cellgraded\"/" \
+    "designs/$1.toml" > "$out"
+  for k in 'grading = "cell"' 'strut_ratio = 0.53' 'variable = "strut_ratio"' "name = \"$1_cellgraded\""; do
+    grep -q "^$k" "$out" || { echo "cell_graded: designs/$1.toml has no line for $k" >&2; exit 1; }
+  done
+}
+
+grading() {
+  for d in axial_type1 axial_type2 radial_type1 radial_type2; do
+    cell_graded "$d"
+    SNAPSHOTS=30,60,90,120,150 run "grading_cell/$d" "$S/designs/${d}_cellgraded.toml" 150 "$DEFECT"
+    # Day-0 stress as scripts/paper_panels.sh makes it for the strut-graded designs.
+    [ -f "$S/grading_cell_stress/$d/stress.json" ] ||
+      "$BIN" stress "$S/designs/${d}_cellgraded.toml" --defect "$DEFECT" --element-mm 0.5 --colour-max-MPa 120 \
+        --no-vti --threads 2 --quiet --out "$S/grading_cell_stress/$d" > "$S/logs/grading_cell_stress_$d.log" 2>&1
+  done
+}
+
 tables() {
   local T=scripts/horizon_table.py OUT=results/paper
   local radial=(radial_uniform radial_type1 radial_type2 axial_type1 axial_uniform axial_type2)
@@ -93,12 +122,40 @@ tables() {
   done
   python3 "$T" ingrowth "${fe[@]}" --csv "$OUT/fe_interval_ingrowth.csv"
   python3 "$T" seeds "${all[@]}" --csv "$OUT/seed_spread.csv"
+  local gr=() gr_radial=()
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    gr+=("$P/$d")
+    [ -d "$S/grading_cell/$d" ] && gr+=("$S/grading_cell/$d")
+  done
+  for d in radial_uniform radial_type1 radial_type2; do
+    gr_radial+=("$P/$d")
+    [ -d "$S/grading_cell/$d" ] && gr_radial+=("$S/grading_cell/$d")
+  done
+  python3 "$T" ingrowth "${gr[@]}" --csv "$OUT/grading_ingrowth.csv"
+  python3 "$T" rings "${gr_radial[@]}" --csv "$OUT/grading_rings.csv"
+  local st=()
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    st+=("$RUNS/stress_maps/$d")
+    [ -d "$S/grading_cell_stress/$d" ] && st+=("$S/grading_cell_stress/$d")
+  done
+  python3 "$T" stress "${st[@]}" --csv "$OUT/grading_stress.csv"
+  # Tissue maps of the cell-graded series in the paper's layout (uniform: the same lattice either way).
+  local G="$S/grading_cell_series"
+  if [ -d "$S/grading_cell/radial_type2" ]; then
+    mkdir -p "$G"
+    for d in axial_uniform radial_uniform; do ln -sfn "$(realpath "$P/$d")" "$G/$d"; done
+    for d in axial_type1 axial_type2 radial_type1 radial_type2; do ln -sfn "$(realpath "$S/grading_cell/$d")" "$G/$d"; done
+    "$BIN" panel "$G" --rows axial_uniform,axial_type1,axial_type2 --plane xz --quiet \
+      --out "$OUT/panel_axial_cellgraded_xz.png"
+    "$BIN" panel "$G" --rows radial_uniform,radial_type1,radial_type2 --plane xz --quiet \
+      --out "$OUT/panel_radial_cellgraded_xz.png"
+  fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds tables
+[ $# -gt 0 ] || set -- cells fe seeds grading tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, tables)" >&2; exit 2 ;;
   esac
 done
