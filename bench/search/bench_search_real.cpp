@@ -20,6 +20,12 @@
 //    feasible point of the three, nadir = the worst value over the non-dominated set of their union;
 //    reference point = the study's [pareto] reference. Hypervolume of each method's own
 //    non-dominated set in that box.
+// 4. With --mf-bayes-evals N --low-samples M --low-days D (and --bayes-evals): the multi-fidelity
+//    arm. M Latin-hypercube points (their own seed) at the study's fidelity cut to D days (and, with
+//    --low-stimulus elastic|poroelastic, with that stimulus), then the
+//    Gaussian-process search with N points at the study's fidelity, whose objective models are then
+//    co-kriging models over both (search::bayes_front's low_fidelity). It joins the normalisation;
+//    its cost (the low-fidelity points' CPU time included) is printed beside the others'.
 // Every evaluation goes through the study's evaluation cache (key: solved design + fidelity + seeds),
 // so an interrupted bench resumes and methods share identical designs. Output: key=value lines on
 // stdout (script-friendly), progress on stderr, optionally every point as CSV (--csv).
@@ -43,6 +49,7 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "evaluate/evaluator.hpp"
 #include "io/study_io.hpp"
 #include "study/candidates.hpp"
 #include "objectives/objective.hpp"
@@ -115,7 +122,7 @@ int usage() {
                "usage: bench_search_real STUDY.toml [--anchor-evals N] [--subproblems K] "
                "[--sweep-evals N] [--chains C] [--initial-samples N] [--bayes-evals N] [--batch-size Q] [--threads T] [--seed S] "
                "[--cache FILE] [--csv FILE] "
-               "[--stop-file FILE]\n");
+               "[--stop-file FILE] [--mf-bayes-evals N --low-samples M --low-days D [--low-stimulus elastic|poroelastic]]\n");
   return 2;
 }
 
@@ -128,6 +135,8 @@ int main(int argc, char** argv) {
   int initial_samples = -2;  // -2: the study's pareto.initial_samples (or bayes.initial_samples)
   int bayes_evals = 0;       // > 0: the Gaussian-process search with this budget instead of epsilon
   int batch_size = 0;        // the Gaussian-process search's q (0: the study's bayes.batch_size)
+  int mf_bayes_evals = 0, low_samples = 0, low_days = 0;  // the multi-fidelity arm (4. above)
+  std::string low_stimulus;                               // "": the study's
   std::uint64_t seed = 1;
   std::string cache_path = "results/bench-search-real.cache", csv_path, stop_file;
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -144,10 +153,16 @@ int main(int argc, char** argv) {
     else if (key == "--cache") cache_path = value;
     else if (key == "--csv") csv_path = value;
     else if (key == "--stop-file") stop_file = value;
+    else if (key == "--mf-bayes-evals") mf_bayes_evals = std::atoi(value.c_str());
+    else if (key == "--low-samples") low_samples = std::atoi(value.c_str());
+    else if (key == "--low-days") low_days = std::atoi(value.c_str());
+    else if (key == "--low-stimulus") low_stimulus = value;
     else return usage();
   }
   if (anchor_evals < 1 || subproblems < 1 || sweep_evals < 1 || chains < 1 || threads < 1 ||
-      initial_samples < -2 || bayes_evals < 0 || batch_size < 0)
+      initial_samples < -2 || bayes_evals < 0 || batch_size < 0 || mf_bayes_evals < 0 ||
+      (mf_bayes_evals > 0 && (bayes_evals == 0 || low_samples < 2 || low_days < 1)) ||
+      !(low_stimulus.empty() || low_stimulus == "elastic" || low_stimulus == "poroelastic"))
     return usage();
 
   try {
@@ -241,6 +256,48 @@ int main(int argc, char** argv) {
         for (long j = k; j < 2 * pairs; j += 2) m.records.push_back(out[j]);
         methods.push_back(std::move(m));
       }
+    }
+
+    // 4. The multi-fidelity arm: the low-fidelity sample, then the search told about it.
+    if (mf_bayes_evals > 0) {
+      study::Fidelity low = study.fidelity;
+      low.fidelity.horizon_days = low_days;
+      if (!low_stimulus.empty())
+        low.fidelity.stimulus = low_stimulus == "elastic" ? evaluate::StimulusModel::kElasticDrained
+                                                          : evaluate::StimulusModel::kPoroelastic;
+      const search::Problem low_problem = study::make_problem(study, resolved, low, evaluator, memo);
+      const auto xs = latin_hypercube(low_problem, low_samples, seed + 1000);
+      std::vector<search::Record> low_records(xs.size());
+      search::Evaluator ev(low_problem, &cache);
+      const double w0 = now_seconds(), c0 = cpu_seconds();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+      for (long j = 0; j < static_cast<long>(xs.size()); ++j) low_records[j] = ev.evaluate(xs[j], -4);
+      const double low_wall = now_seconds() - w0, low_cpu = cpu_seconds() - c0;
+      double low_eval_wall = 0;  // each evaluation's own wall time (from the cache when cached)
+      for (const auto& r : low_records) low_eval_wall += r.outcome.time_s;
+      std::printf("low_fidelity stimulus=%s days=%d samples=%zu fresh=%ld wall_s=%.0f cpu_s=%.0f sum_evaluation_wall_s=%.0f\n",
+                  evaluate::to_string(low.fidelity.stimulus), low_days, xs.size(), ev.evaluations(), low_wall,
+                  low_cpu, low_eval_wall);
+      search::BayesOptions bo = study.bayes;
+      bo.max_evaluations = mf_bayes_evals;
+      bo.threads = threads;
+      bo.seed = seed;
+      if (batch_size > 0) bo.batch_size = batch_size;
+      if (initial_samples >= -1) bo.initial_samples = initial_samples;
+      const double w1 = now_seconds(), c1 = cpu_seconds();
+      const search::ParetoResult r = search::bayes_front(
+          problem, {0, 1}, bo, &cache,
+          [](const search::ParetoProgress& p) {
+            std::fprintf(stderr, "multi-fidelity search: %ld fresh, %ld cached, rounds %d/%d, front %zu\n",
+                         p.evaluations, p.cache_hits, p.subproblems_done, p.subproblems_total, p.front_size);
+          },
+          low_records);
+      Method m{"bayes_multi_fidelity", distinct(r.history), now_seconds() - w1 + low_wall,
+               cpu_seconds() - c1 + low_cpu, r.evaluations + ev.evaluations()};
+      std::printf("multi_fidelity_search status=%s history=%zu fresh=%ld cached=%ld wall_s=%.0f cpu_s=%.0f "
+                  "(low-fidelity sample included)\n",
+                  core::to_string(r.status), r.history.size(), r.evaluations, r.cache_hits, m.wall_s, m.cpu_s);
+      methods.push_back(std::move(m));
     }
 
     // 3. One normalisation and reference point for every method.

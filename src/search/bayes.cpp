@@ -699,7 +699,7 @@ std::vector<double> BayesOptimiser::propose_one(const Models& base,
 
 ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> obj,
                          const BayesOptions& options, EvaluationCache* cache,
-                         const ParetoProgressFn& progress) {
+                         const ParetoProgressFn& progress, std::span<const Record> low_fidelity) {
   ParetoResult result;
   result.reference = options.reference;
   if (const core::Violation v = problem.validate(); !v.ok()) {
@@ -717,6 +717,7 @@ ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> obj,
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   const double tol = options.constraint_tol;
   BayesOptimiser optimiser(problem, obj, options);
+  for (const Record& r : low_fidelity) optimiser.tell_low_fidelity(r.x, r.outcome);
   const int budget = options.max_evaluations;
   const int initial = std::min(optimiser.initial_count(), budget);
   const int q = options.batch_size;

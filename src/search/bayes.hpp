@@ -187,8 +187,10 @@ class BayesOptimiser {
 /// `hypervolume_sweep` equals `hypervolume`). Progress: `subproblems_done / subproblems_total` count
 /// rounds. Status: converged when the budget was spent, not converged when stopped early,
 /// infeasible when no feasible point was found (or the input is invalid: see message).
+/// `low_fidelity`: cheaper evaluations of the same objectives made beforehand (BayesOptimiser::
+/// tell_low_fidelity); they inform the models only and are not part of the budget or the result.
 ParetoResult bayes_front(const Problem& problem, std::array<std::size_t, 2> objectives,
                          const BayesOptions& options, EvaluationCache* cache = nullptr,
-                         const ParetoProgressFn& progress = {});
+                         const ParetoProgressFn& progress = {}, std::span<const Record> low_fidelity = {});
 
 }  // namespace fgs::search

@@ -394,3 +394,32 @@ TEST(BayesOptimiser, LowFidelityPointsSpeedUpTheSearch) {
   // (1.1, 1.1); the true front's is 0.721 (with low fidelity: 0.70, without: 0.51 when written).
   EXPECT_GT(hv_multi, hv_single + 0.05) << "with low fidelity " << hv_multi << ", without " << hv_single;
 }
+
+TEST(Bayes, LowFidelityRecordsInformTheSearchButAreNotPartOfItsResult) {
+  // bayes_front with cheaper evaluations told beforehand: the same budget, history and evaluation
+  // count, none of the low-fidelity points in the history, and proposals that the extra points
+  // changed (the models are co-kriging ones once both fidelities have points).
+  const Problem p = two_objective(false);
+  const BayesOptions o = small_options(12, 2);
+  std::vector<Record> low;
+  for (const auto& x : latin_hypercube(p, 20, 91)) {
+    Record r;
+    r.x = x;
+    r.outcome = p.evaluate(x);
+    r.outcome.objectives[1] = 0.8 * r.outcome.objectives[1] + 0.1;
+    low.push_back(r);
+  }
+  const ParetoResult plain = bayes_front(p, {0, 1}, o);
+  const ParetoResult multi = bayes_front(p, {0, 1}, o, nullptr, {}, low);
+  ASSERT_EQ(multi.status, SolveStatus::kConverged) << multi.message;
+  ASSERT_EQ(multi.history.size(), 12u);
+  EXPECT_EQ(multi.evaluations, 12);
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < multi.history.size(); ++i) {
+    for (const Record& l : low) EXPECT_NE(multi.history[i].x, l.x) << "point " << i;
+    differing += multi.history[i].x != plain.history[i].x;
+  }
+  // The initial design is the same; the model-based points follow the models.
+  for (std::size_t i = 0; i < multi.initial_samples; ++i) EXPECT_EQ(multi.history[i].x, plain.history[i].x);
+  EXPECT_GT(differing, 0u);
+}
