@@ -10,9 +10,11 @@
 #          150, the radial ones to day 60;
 #   grading the four graded designs cell-graded at a fixed strut ratio (the closure solves the ratio)
 #          instead of strut-graded at a fixed cell, to day 150 (the uniform designs are the same
-#          lattice either way), and their day-0 stress at 0.5 mm elements.
+#          lattice either way), and their day-0 stress at 0.5 mm elements;
+#   fine   0.5 mm FE elements in the day loop (struts and pores resolved by 1-5 elements instead of
+#          mixed into 1 mm ones) against the 1 mm default, six designs, day 60 (~10 min a design).
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tables]...   # default: all five; finished runs are skipped
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|fine|tables]...   # default: all six; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
@@ -102,6 +104,12 @@ grading() {
   done
 }
 
+fine() {
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    run "fe_0.5mm/$d" "$d" 60 "$DEFECT" --element-mm 0.5
+  done
+}
+
 tables() {
   local T=scripts/horizon_table.py OUT=results/paper
   local radial=(radial_uniform radial_type1 radial_type2 axial_type1 axial_uniform axial_type2)
@@ -121,6 +129,11 @@ tables() {
     all+=("$P/$d" "$S/seeds_2_3/$d")
   done
   python3 "$T" ingrowth "${fe[@]}" --csv "$OUT/fe_interval_ingrowth.csv"
+  local fine=()
+  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+    [ -d "$S/fe_0.5mm/$d" ] && fine+=("$P/$d" "$S/fe_0.5mm/$d")
+  done
+  [ ${#fine[@]} -eq 0 ] || python3 "$T" ingrowth "${fine[@]}" --csv "$OUT/fe_element_ingrowth.csv"
   python3 "$T" seeds "${all[@]}" --csv "$OUT/seed_spread.csv"
   local gr=() gr_radial=()
   for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
@@ -152,10 +165,10 @@ tables() {
   fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds grading tables
+[ $# -gt 0 ] || set -- cells fe seeds grading fine tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|grading|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, grading, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|fine|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, fine, tables)" >&2; exit 2 ;;
   esac
 done
