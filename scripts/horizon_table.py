@@ -11,6 +11,9 @@
   horizon_table.py seeds DIR...            mean and sample SD over every replicate of the runs, per design
   horizon_table.py horizon DIR...          ingrowth at the horizons, Spearman rho against day 150, time
                                            per horizon (from the run's progress log, see --logs)
+  horizon_table.py tornado ROOT --base DIR one-at-a-time sensitivity: ingrowth at --day of ROOT/<factor>_low/<d>
+                                           and ROOT/<factor>_high/<d> against DIR/<d>, per design (--designs),
+                                           factors by largest effect; --svg F draws one tornado per design
 
 Every subcommand prints a markdown table and, with --csv FILE, writes the same numbers as CSV.
 Run folders are named by their design (the evaluation.json / stress.json "design" field).
@@ -359,10 +362,79 @@ def cmd_seeds(args):
     write_csv(args.csv, header, rows)
 
 
+def cmd_tornado(args):
+    """Ingrowth change at args.day of each factor's low and high level against the baseline run."""
+    root = args.dirs[0]
+    designs = args.designs.split(",")
+    factors = sorted({n.rsplit("_", 1)[0] for n in os.listdir(root) if n.endswith(("_low", "_high"))})
+
+    def at_day(folder):
+        ts = read_timeseries(folder)
+        return ts[args.day]["ingrowth_percent"] if args.day in ts else None
+
+    header = ["design", "factor", "low", "high", f"baseline d{args.day}", f"d{args.day} low", f"d{args.day} high",
+              "largest |change|"]
+    rows, panels = [], []
+    for d in designs:
+        base = at_day(os.path.join(args.base, d))
+        bars = []
+        for f in factors:
+            v = {lv: (at_day(os.path.join(root, f"{f}_{lv}", d)) if os.path.isdir(os.path.join(root, f"{f}_{lv}", d))
+                      else None) for lv in ("low", "high")}
+            if v["low"] is None and v["high"] is None:
+                continue
+            dl = v["low"] - base if v["low"] is not None else 0.0
+            dh = v["high"] - base if v["high"] is not None else 0.0
+            bars.append((f, dl, dh, v))
+        bars.sort(key=lambda b: -max(abs(b[1]), abs(b[2])))
+        for f, dl, dh, v in bars:
+            rows.append([d, f, fmt(dl, 2) if v["low"] is not None else "-", fmt(dh, 2) if v["high"] is not None else "-",
+                         fmt(base), fmt(v["low"]) if v["low"] is not None else "-",
+                         fmt(v["high"]) if v["high"] is not None else "-", fmt(max(abs(dl), abs(dh)), 2)])
+        panels.append((d, base, bars))
+    print(md_table(header, rows))
+    write_csv(args.csv, header, rows)
+    if args.svg:
+        write_tornado_svg(args.svg, panels, args.day)
+
+
+def write_tornado_svg(path, panels, day):
+    """One tornado per design: bars of the change in ingrowth [points] at the low (blue) and high (orange) level."""
+    row_h, L, R, T, pw = 22, 150, 30, 50, 330
+    nmax = max((len(b) for _, _, b in panels), default=1)
+    H = T + row_h * nmax + 60
+    W = L + (pw + L) * len(panels) + R - L
+    span = max([0.5] + [max(abs(b[1]), abs(b[2])) for _, _, bars in panels for b in bars])
+    span = math.ceil(span * 2) / 2
+    o = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="DejaVu Sans, sans-serif" font-size="12">',
+         f'<rect width="{W}" height="{H}" fill="white"/>',
+         f'<text x="{W / 2}" y="20" text-anchor="middle" font-size="15">Change in day-{day} ingrowth [percentage points], '
+         'one value at a time: <tspan fill="#1f77b4">low</tspan> / <tspan fill="#ff7f0e">high</tspan> level</text>']
+    for i, (d, base, bars) in enumerate(panels):
+        x0 = L + i * (pw + L)
+        X = lambda v: x0 + pw / 2 + (pw / 2) * v / span
+        o.append(f'<text x="{x0 + pw / 2}" y="{T - 12}" text-anchor="middle" font-size="13">{d} (baseline {base:.1f} %)</text>')
+        for k, (f, dl, dh, v) in enumerate(bars):
+            y = T + k * row_h
+            o.append(f'<text x="{x0 - 6}" y="{y + 15}" text-anchor="end">{f.replace("_", " ")}</text>')
+            for val, colour, off in ((dl, "#1f77b4", 2), (dh, "#ff7f0e", 11)):
+                a, b = sorted((X(0), X(val)))
+                o.append(f'<rect x="{a:.1f}" y="{y + off}" width="{max(b - a, 0.5):.1f}" height="8" fill="{colour}"/>')
+        yb = T + row_h * nmax + 4
+        o.append(f'<line x1="{X(0):.1f}" y1="{T - 4}" x2="{X(0):.1f}" y2="{yb}" stroke="black"/>')
+        o.append(f'<line x1="{x0}" y1="{yb}" x2="{x0 + pw}" y2="{yb}" stroke="black"/>')
+        for t in (-span, -span / 2, 0, span / 2, span):
+            o.append(f'<line x1="{X(t):.1f}" y1="{yb}" x2="{X(t):.1f}" y2="{yb + 4}" stroke="black"/>')
+            o.append(f'<text x="{X(t):.1f}" y="{yb + 17}" text-anchor="middle">{t:+.1f}</text>')
+    o.append("</svg>")
+    with open(path, "w") as f:
+        f.write("\n".join(o) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("stress", "ingrowth", "bands", "horizon", "curves", "rings", "seeds"):
+    for name in ("stress", "ingrowth", "bands", "horizon", "curves", "rings", "seeds", "tornado"):
         p = sub.add_parser(name)
         p.add_argument("dirs", nargs="+")
         p.add_argument("--csv", default="")
@@ -374,9 +446,14 @@ def main():
             p.add_argument("--rho-csv", default="")
         if name == "curves":
             p.add_argument("--svg", required=True)
+        if name == "tornado":
+            p.add_argument("--base", required=True, help="folder of the baseline runs, one per design")
+            p.add_argument("--designs", required=True, help="comma-separated design folders")
+            p.add_argument("--day", type=int, default=60)
+            p.add_argument("--svg", default="")
     args = ap.parse_args()
     {"stress": cmd_stress, "ingrowth": cmd_ingrowth, "bands": cmd_bands, "horizon": cmd_horizon,
-     "curves": cmd_curves, "rings": cmd_rings, "seeds": cmd_seeds}[args.cmd](args)
+     "curves": cmd_curves, "rings": cmd_rings, "seeds": cmd_seeds, "tornado": cmd_tornado}[args.cmd](args)
     return 0
 
 

@@ -11,10 +11,12 @@
 #   grading the four graded designs cell-graded at a fixed strut ratio (the closure solves the ratio)
 #          instead of strut-graded at a fixed cell, to day 150 (the uniform designs are the same
 #          lattice either way), and their day-0 stress at 0.5 mm elements;
+#   tornado one-at-a-time sensitivity at day 60 of every assumed defect value and cell-source choice,
+#          low and high (TORNADO_DESIGNS, default the four graded designs; ~50 s a run);
 #   fine   0.5 mm FE elements in the day loop (struts and pores resolved by 1-5 elements instead of
 #          mixed into 1 mm ones) against the 1 mm default, six designs, day 60 (~10 min a design).
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|fine|tables]...   # default: all six; finished runs are skipped
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|fine|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
@@ -30,14 +32,21 @@ export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 [ -x "$BIN" ] || { echo "no fgscaffold binary at $BIN (set FGS_BIN or build first)" >&2; exit 1; }
 mkdir -p "$S/defects" "$S/logs"
 
-# A copy of the default defect with "key = value" lines changed (every key must occur).
-variant() {  # name key value [key value]...
-  local out="$S/defects/$1.toml"
+# A copy of the default defect with values changed: each key is table.key (the table's name as in
+# its [header], e.g. callus.overlap_mm or materials.marrow.youngs_MPa); its first "key = " line in
+# that table gets the value. Every key must occur.
+variant() {  # name table.key value [table.key value]...
+  local out="$S/defects/$1.toml" tmp
   shift
   cp "$DEFECT" "$out"
   while [ $# -ge 2 ]; do
-    sed -i -E "s/^($1 = )[^ #]+/\1$2/" "$out"
-    grep -q "^$1 = $2" "$out" || { echo "no key $1 in $DEFECT" >&2; exit 1; }
+    tmp="$out.tmp"
+    awk -v sec="${1%.*}" -v key="${1##*.}" -v val="$2" '
+      /^\[/ { cur = $0; sub(/^\[/, "", cur); sub(/\].*$/, "", cur) }
+      !done && cur == sec && index($0, key " = ") == 1 { sub(/= [^ #]+/, "= " val); done = 1 }
+      { print }
+      END { exit done ? 0 : 1 }' "$out" > "$tmp" || { echo "no key $1 in $DEFECT" >&2; exit 1; }
+    mv "$tmp" "$out"
     shift 2
   done
 }
@@ -52,11 +61,11 @@ run() {  # folder design days defect [flags...]; design: a name in designs/ or a
 }
 
 cells() {
-  variant faces seed_cortical_end_faces true
-  variant reservoir marrow_cells_migrate_only true
-  variant sleeve10 overlap_mm 10.0
-  variant faces_reservoir seed_cortical_end_faces true marrow_cells_migrate_only true
-  variant faces_sleeve10 seed_cortical_end_faces true overlap_mm 10.0
+  variant faces cells.seed_cortical_end_faces true
+  variant reservoir cells.marrow_cells_migrate_only true
+  variant sleeve10 callus.overlap_mm 10.0
+  variant faces_reservoir cells.seed_cortical_end_faces true cells.marrow_cells_migrate_only true
+  variant faces_sleeve10 cells.seed_cortical_end_faces true callus.overlap_mm 10.0
   for d in axial_uniform axial_type2; do run "cells_faces/$d" "$d" 60 "$S/defects/faces.toml"; done
   for d in radial_uniform radial_type1 radial_type2 axial_type1; do
     for v in faces reservoir faces_reservoir; do run "cells_${v}/$d" "$d" 60 "$S/defects/$v.toml"; done
@@ -104,6 +113,43 @@ grading() {
   done
 }
 
+# One-at-a-time sensitivity (tornado) at day 60: each value marked "assumed" in the defect file and
+# each cell-source choice of the ABM, at a low and a high level (sources in results/paper/README.md,
+# "Sensitivity"), the others at their defaults. "name|low pairs|high pairs" (pairs for variant()).
+SOFT="granulation fibrous cartilage immature_bone mature_bone marrow"
+soft_porosity() { local v=$1 t out=""; for t in $SOFT; do out+="materials.$t.porosity $v "; done; echo "$out"; }
+TORNADO_FACTORS=(
+  "segments|bone.distal_segment_mm 15.0 bone.proximal_segment_mm 15.0|bone.distal_segment_mm 30.0 bone.proximal_segment_mm 30.0"
+  "callus_thickness|callus.thickness_mm 1.0|callus.thickness_mm 3.0"
+  "periosteal_sleeve|callus.overlap_mm 2.5|callus.overlap_mm 10.0"
+  "plate_thickness|plate.thickness_mm 3.0|plate.thickness_mm 5.0"
+  "plate_gap|plate.gap_mm 0.5|plate.gap_mm 2.0"
+  "soft_porosity|$(soft_porosity 0.7)|$(soft_porosity 0.9)"
+  "cortical_porosity|materials.cortical_bone.porosity 0.02|materials.cortical_bone.porosity 0.08"
+  "marrow_modulus|materials.marrow.youngs_MPa 1.0|materials.marrow.youngs_MPa 4.0"
+  "marrow_seed_depth|cells.marrow_seed_depth_mm 1.0|cells.marrow_seed_depth_mm 4.0"
+  "seed_layer_spacing|cells.seed_layer_spacing 2|cells.seed_layer_spacing 4"
+)
+
+tornado() {  # designs: $TORNADO_DESIGNS (default the four graded designs)
+  local d f name low high
+  for f in "${TORNADO_FACTORS[@]}"; do
+    IFS='|' read -r name low high <<< "$f"
+    # shellcheck disable=SC2086  # the pairs are words
+    variant "tornado_${name}_low" $low
+    # shellcheck disable=SC2086
+    variant "tornado_${name}_high" $high
+  done
+  for d in ${TORNADO_DESIGNS:-axial_type1 axial_type2 radial_type1 radial_type2}; do
+    for f in "${TORNADO_FACTORS[@]}"; do
+      name=${f%%|*}
+      for level in low high; do
+        run "tornado/${name}_$level/$d" "$d" 60 "$S/defects/tornado_${name}_$level.toml"
+      done
+    done
+  done
+}
+
 fine() {
   for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
     run "fe_0.5mm/$d" "$d" 60 "$DEFECT" --element-mm 0.5
@@ -134,6 +180,12 @@ tables() {
     [ -d "$S/fe_0.5mm/$d" ] && fine+=("$P/$d" "$S/fe_0.5mm/$d")
   done
   [ ${#fine[@]} -eq 0 ] || python3 "$T" ingrowth "${fine[@]}" --csv "$OUT/fe_element_ingrowth.csv"
+  local tdesigns=()
+  for d in axial_type1 axial_type2 radial_type1 radial_type2; do
+    compgen -G "$S/tornado/*/$d/evaluation.json" > /dev/null && tdesigns+=("$d")
+  done
+  [ ${#tdesigns[@]} -eq 0 ] || python3 "$T" tornado "$S/tornado" --base "$P" --day 60 \
+    --designs "$(IFS=,; echo "${tdesigns[*]}")" --csv "$OUT/tornado_day60.csv" --svg "$OUT/tornado_day60.svg"
   python3 "$T" seeds "${all[@]}" --csv "$OUT/seed_spread.csv"
   local gr=() gr_radial=()
   for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
@@ -165,10 +217,10 @@ tables() {
   fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds grading fine tables
+[ $# -gt 0 ] || set -- cells fe seeds grading tornado fine tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|grading|fine|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, grading, fine, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|tornado|fine|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, fine, tables)" >&2; exit 2 ;;
   esac
 done

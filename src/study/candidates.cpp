@@ -142,15 +142,18 @@ bool is_foreign_cache_key(const Study& study, const std::string& key) {
   return key.rfind(key_prefix(study), 0) != 0;
 }
 
+search::Outcome outcome_without_closure(const Candidate& c) {
+  search::Outcome out;
+  out.ok = false;
+  out.reason = c.reason;
+  return out;
+}
+
 search::Outcome evaluate_candidate(const Study& study, const ResolvedObjectives& resolved,
                                    const Candidate& c, const Fidelity& f,
                                    const DesignEvaluator& evaluator) {
+  if (!c.ok()) return outcome_without_closure(c);
   search::Outcome out;
-  if (!c.ok()) {
-    out.ok = false;
-    out.reason = c.reason;
-    return out;
-  }
   // Means over the seeds, summed in seed order (the same numbers whatever the thread count).
   std::vector<double> objective_sum(resolved.objectives.size(), 0.0);
   std::vector<double> constraint_sum(resolved.constraints.size(), 0.0);

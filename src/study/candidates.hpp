@@ -82,6 +82,10 @@ std::string study_cache_key(const Study& study, const geometry::Design* solved,
 /// True if `key` was written by a model version other than the study's (such records are never used).
 bool is_foreign_cache_key(const Study& study, const std::string& key);
 
+/// The outcome of a candidate that has no closure (`!c.ok()`): not ok, with the candidate's reason.
+/// The one owner of that rule, for the evaluation here and on a farm's rank 0.
+search::Outcome outcome_without_closure(const Candidate& c);
+
 /// Objectives (minimised form, study order) and scaled constraints of candidate `c`, averaged over
 /// the seeds of `f`.
 search::Outcome evaluate_candidate(const Study& study, const ResolvedObjectives& resolved,

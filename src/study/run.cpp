@@ -132,9 +132,9 @@ StudyResult run_study(const Study& study, const DesignEvaluator& evaluator,
     if (options.remote)
       p.evaluate = [&options, &memo, level](std::span<const double> x) {
         // The memo's closure (the one the key and admissibility used) travels with the request; a
-        // candidate without a closure is infeasible here, as evaluate_candidate would find it.
+        // candidate without a closure is answered here.
         const Candidate c = memo.get(x);
-        if (!c.ok()) return search::Outcome{.ok = false, .reason = c.reason};
+        if (!c.ok()) return outcome_without_closure(c);
         return options.remote(request_for(level, x, -1, *c.closure));
       };
     return p;
