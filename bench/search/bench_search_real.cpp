@@ -183,6 +183,19 @@ int main(int argc, char** argv) {
       return objectives::as_minimised(*objectives::find_objective(study.objectives[i]), minimised);
     };
 
+    // The study's [bayes] settings with this bench's budget, threads, seed, q and initial design, for
+    // both Gaussian-process arms (--seed draws the search's initial design and pool as it draws the
+    // samplers').
+    auto bayes_options = [&](int evaluations) {
+      search::BayesOptions bo = study.bayes;
+      bo.max_evaluations = evaluations;
+      bo.threads = threads;
+      bo.seed = seed;
+      if (batch_size > 0) bo.batch_size = batch_size;
+      if (initial_samples >= -1) bo.initial_samples = initial_samples;
+      return bo;
+    };
+
     std::vector<Method> methods;
     // 1. The search: the Gaussian-process one with --bayes-evals, else the epsilon-constraint sweep.
     {
@@ -195,13 +208,7 @@ int main(int argc, char** argv) {
       const double w0 = now_seconds(), c0 = cpu_seconds();
       search::ParetoResult r;
       if (bayes) {
-        search::BayesOptions bo = study.bayes;
-        bo.max_evaluations = bayes_evals;
-        bo.threads = threads;
-        bo.seed = seed;  // --seed draws the search's initial design and pool as it draws the samplers'
-        if (batch_size > 0) bo.batch_size = batch_size;
-        if (initial_samples >= -1) bo.initial_samples = initial_samples;
-        r = search::bayes_front(problem, {0, 1}, bo, &cache, report);
+        r = search::bayes_front(problem, {0, 1}, bayes_options(bayes_evals), &cache, report);
       } else {
         search::ParetoOptions po = study.pareto;
         po.anchor_search.max_evaluations = anchor_evals;
@@ -278,12 +285,7 @@ int main(int argc, char** argv) {
       std::printf("low_fidelity stimulus=%s days=%d samples=%zu fresh=%ld wall_s=%.0f cpu_s=%.0f sum_evaluation_wall_s=%.0f\n",
                   evaluate::to_string(low.fidelity.stimulus), low_days, xs.size(), ev.evaluations(), low_wall,
                   low_cpu, low_eval_wall);
-      search::BayesOptions bo = study.bayes;
-      bo.max_evaluations = mf_bayes_evals;
-      bo.threads = threads;
-      bo.seed = seed;
-      if (batch_size > 0) bo.batch_size = batch_size;
-      if (initial_samples >= -1) bo.initial_samples = initial_samples;
+      const search::BayesOptions bo = bayes_options(mf_bayes_evals);
       const double w1 = now_seconds(), c1 = cpu_seconds();
       const search::ParetoResult r = search::bayes_front(
           problem, {0, 1}, bo, &cache,
