@@ -31,6 +31,8 @@ DEFECT=designs/defects/ovine_femur_30mm.toml
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 [ -x "$BIN" ] || { echo "no fgscaffold binary at $BIN (set FGS_BIN or build first)" >&2; exit 1; }
 mkdir -p "$S/defects" "$S/logs"
+SIX="axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2"
+GRADED="axial_type1 axial_type2 radial_type1 radial_type2"  # the uniform designs are the same lattice under either grading
 
 # A copy of the default defect with values changed: each key is table.key (the table's name as in
 # its [header], e.g. callus.overlap_mm or materials.marrow.youngs_MPa); its first "key = " line in
@@ -77,7 +79,7 @@ cells() {
 }
 
 fe() {
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     run "fe_every_day/$d" "$d" 60 "$DEFECT" --fe-every-days 1
   done
   for d in axial_type2 radial_type1; do run "fe_every_day_d150/$d" "$d" 150 "$DEFECT" --fe-every-days 1; done
@@ -103,7 +105,7 @@ cell_graded() {  # name
 }
 
 grading() {
-  for d in axial_type1 axial_type2 radial_type1 radial_type2; do
+  for d in $GRADED; do
     cell_graded "$d"
     SNAPSHOTS=30,60,90,120,150 run "grading_cell/$d" "$S/designs/${d}_cellgraded.toml" 150 "$DEFECT"
     # Day-0 stress as scripts/paper_panels.sh makes it for the strut-graded designs.
@@ -140,7 +142,7 @@ tornado() {  # designs: $TORNADO_DESIGNS (default the four graded designs)
     # shellcheck disable=SC2086
     variant "tornado_${name}_high" $high
   done
-  for d in ${TORNADO_DESIGNS:-axial_type1 axial_type2 radial_type1 radial_type2}; do
+  for d in ${TORNADO_DESIGNS:-$GRADED}; do
     for f in "${TORNADO_FACTORS[@]}"; do
       name=${f%%|*}
       for level in low high; do
@@ -151,7 +153,7 @@ tornado() {  # designs: $TORNADO_DESIGNS (default the four graded designs)
 }
 
 fine() {
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     run "fe_0.5mm/$d" "$d" 60 "$DEFECT" --element-mm 0.5
   done
 }
@@ -169,26 +171,26 @@ tables() {
   done
   python3 "$T" rings "${dirs[@]}" --csv "$OUT/cell_sources_rings.csv"
   local fe=() all=()
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     fe+=("$P/$d" "$S/fe_every_day/$d")
     [ -d "$S/fe_every_day_d150/$d" ] && fe+=("$S/fe_every_day_d150/$d")
     all+=("$P/$d" "$S/seeds_2_3/$d")
   done
   python3 "$T" ingrowth "${fe[@]}" --csv "$OUT/fe_interval_ingrowth.csv"
   local fine=()
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     [ -d "$S/fe_0.5mm/$d" ] && fine+=("$P/$d" "$S/fe_0.5mm/$d")
   done
   [ ${#fine[@]} -eq 0 ] || python3 "$T" ingrowth "${fine[@]}" --csv "$OUT/fe_element_ingrowth.csv"
   local tdesigns=()
-  for d in axial_type1 axial_type2 radial_type1 radial_type2; do
+  for d in $GRADED; do
     compgen -G "$S/tornado/*/$d/evaluation.json" > /dev/null && tdesigns+=("$d")
   done
   [ ${#tdesigns[@]} -eq 0 ] || python3 "$T" tornado "$S/tornado" --base "$P" --day 60 \
     --designs "$(IFS=,; echo "${tdesigns[*]}")" --csv "$OUT/tornado_day60.csv" --svg "$OUT/tornado_day60.svg"
   python3 "$T" seeds "${all[@]}" --csv "$OUT/seed_spread.csv"
   local gr=() gr_radial=()
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     gr+=("$P/$d")
     [ -d "$S/grading_cell/$d" ] && gr+=("$S/grading_cell/$d")
   done
@@ -199,7 +201,7 @@ tables() {
   python3 "$T" ingrowth "${gr[@]}" --csv "$OUT/grading_ingrowth.csv"
   python3 "$T" rings "${gr_radial[@]}" --csv "$OUT/grading_rings.csv"
   local st=()
-  for d in axial_uniform axial_type1 axial_type2 radial_uniform radial_type1 radial_type2; do
+  for d in $SIX; do
     st+=("$RUNS/stress_maps/$d")
     [ -d "$S/grading_cell_stress/$d" ] && st+=("$S/grading_cell_stress/$d")
   done
@@ -209,7 +211,7 @@ tables() {
   if [ -d "$S/grading_cell/radial_type2" ]; then
     mkdir -p "$G"
     for d in axial_uniform radial_uniform; do ln -sfn "$(realpath "$P/$d")" "$G/$d"; done
-    for d in axial_type1 axial_type2 radial_type1 radial_type2; do ln -sfn "$(realpath "$S/grading_cell/$d")" "$G/$d"; done
+    for d in $GRADED; do ln -sfn "$(realpath "$S/grading_cell/$d")" "$G/$d"; done
     "$BIN" panel "$G" --rows axial_uniform,axial_type1,axial_type2 --plane xz --quiet \
       --out "$OUT/panel_axial_cellgraded_xz.png"
     "$BIN" panel "$G" --rows radial_uniform,radial_type1,radial_type2 --plane xz --quiet \
