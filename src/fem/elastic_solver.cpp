@@ -10,7 +10,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <thread>
 #include <tuple>
+#include <utility>
 
 #include "core/blas_threads.hpp"
 #include "fem/cholmod_analysis.hpp"
@@ -921,6 +923,8 @@ struct ElasticSolver::Impl {
   std::unique_ptr<Cholmod> blk;
   std::size_t blk_bytes = 0, blk_level = 0;
   mutable Eigen::VectorXd blk_r, blk_x;
+  // precondition(): work handed in to run beside the cycle's single-threaded coarse levels (null: none).
+  mutable const std::function<void()>* beside = nullptr;
 
   void build(const ElasticProblem& pb) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -1176,6 +1180,12 @@ struct ElasticSolver::Impl {
     axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
     const Level& C = levels[l + 1];
     restrict_to(L, C, L.t, C.b, nt);
+    // Below this level the cycle runs on one thread: a second core takes the work handed in meanwhile.
+    std::thread side;
+    if (beside && threads_for(L.ndof, this->nt) > 1 && threads_for(C.ndof, this->nt) == 1) {
+      side = std::thread(*beside);
+      beside = nullptr;
+    }
     vcycle(l + 1);
     if (opt.cycle == Cycle::kW && l + 2 < levels.size()) {
       // Second coarse cycle on the remaining coarse residual: x_c += V(b_c - A_c x_c).
@@ -1189,24 +1199,29 @@ struct ElasticSolver::Impl {
       std::swap(C.b, C.t);
       C.b = C.bs;
     }
+    if (side.joinable()) side.join();
     prolong_add(L, C, C.x, L.x, nt);
     if (blk && l == blk_level) stiff_block_correct();
     chebyshev(l, false);
   }
 
-  void precondition(const Vec& in, Vec& out) const {
+  void precondition(const Vec& in, Vec& out, const std::function<void()>* beside_coarse = nullptr) const {
     const Level& F = levels[0];
     const int nt = threads_for(F.ndof, this->nt);
     out.resize(F.ndof);
     if (opt.preconditioner == Preconditioner::kJacobi) {
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(F.ndof); ++i) out[i] = F.inv_diag[i] * in[i];
+      if (beside_coarse) (*beside_coarse)();
       return;
     }
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(F.ndof); ++i) F.b[i] = F.free[i] ? in[i] : 0.0;
+    beside = beside_coarse;
     vcycle(0);
     out = F.x;
+    // No single-threaded coarse level (or one thread): the work runs after the cycle.
+    if (beside) std::exchange(beside, nullptr)->operator()();
   }
 
   void apply(const Vec& in, Vec& out) const {
@@ -1318,6 +1333,10 @@ void ElasticSolver::apply_operator(const std::vector<double>& in, std::vector<do
 }
 void ElasticSolver::apply_preconditioner(const std::vector<double>& in, std::vector<double>& out) const {
   impl_->precondition(in, out);
+}
+void ElasticSolver::apply_preconditioner(const std::vector<double>& in, std::vector<double>& out,
+                                         const std::function<void()>& beside_coarse) const {
+  impl_->precondition(in, out, &beside_coarse);
 }
 const std::vector<std::uint8_t>& ElasticSolver::free_dofs() const { return impl_->levels[0].free; }
 double ElasticSolver::setup_seconds() const { return impl_->setup_s; }

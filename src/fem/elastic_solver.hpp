@@ -150,6 +150,12 @@ class ElasticSolver {
   /// eliminated dofs. Symmetric positive definite on the free dofs, so it also preconditions nearby
   /// SPD operators (e.g. K plus a positive coupling term) in pcg().
   void apply_preconditioner(const std::vector<double>& in, std::vector<double>& out) const;
+  /// The same cycle, and `beside_coarse` (independent work, e.g. a block-diagonal partner's solve) runs on
+  /// a thread of its own while the cycle is on its single-threaded coarse levels, so a second core does it
+  /// there instead of competing with the multi-threaded fine level. Without such levels (one thread, no
+  /// coarse level, Jacobi) it runs after the cycle. Same numbers either way.
+  void apply_preconditioner(const std::vector<double>& in, std::vector<double>& out,
+                            const std::function<void()>& beside_coarse) const;
   /// Per dof (3 * num_nodes): 1 = free unknown, 0 = eliminated.
   const std::vector<std::uint8_t>& free_dofs() const;
   /// Set-up wall time [s], levels, and memory owned by the solver [bytes].

@@ -15,7 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
-#include <thread>
+#include <functional>
 
 #include <omp.h>
 
@@ -206,6 +206,8 @@ struct PoroelasticStepper::Impl {
   void factor_direct(double dt);
   void build_preconditioner(double dt);
   Eigen::SparseMatrix<double> coupling_matrix() const;
+  Eigen::SparseMatrix<double> sparse_schur_matrix(const std::vector<double>& w, double dt) const;
+  Eigen::SparseMatrix<double> sparse_schur_reference(const std::vector<double>& w, double dt) const;
   std::vector<double> stiffness_diagonal(const std::vector<double>& lam_e) const;
   void precondition(const std::vector<double>& r, std::vector<double>& z) const;
   core::SolveStatus minres(const std::vector<double>& b, std::vector<double>& x, double dt);
@@ -506,42 +508,40 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
     for (auto& v : P.inv_kdiag) v = 1.0 / v;
   }
   // Pressure block: A (= S + dt H) plus the Schur term of the chosen approximation.
-  std::vector<Eigen::Triplet<double, int>> trip;
-  trip.reserve(np * 4);
   PoroSchurApproximation schur = opt.schur;
   if (schur == PoroSchurApproximation::kSparse && np > opt.sparse_schur_max_pressure_dofs)
     schur = PoroSchurApproximation::kJacobiDiagonal;
   const bool sparse = schur == PoroSchurApproximation::kSparse || schur == PoroSchurApproximation::kSparseIncomplete;
-  Eigen::SparseMatrix<double> gtg;
-  if (schur != PoroSchurApproximation::kLocal && np > 0) {
-    // G^T diag(K')^-1 G with K' the preconditioner's displacement block (stiffened moduli).
+  Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
+  if (sparse && np > 0) {
+    // G^T diag(K')^-1 G with K' the preconditioner's displacement block (stiffened moduli), scaled.
     const std::vector<double> kd = stiffness_diagonal(lam_pc);
-    Eigen::SparseMatrix<double> gm = coupling_matrix();
-    Eigen::VectorXd dinv(static_cast<Index>(nu));
-    for (std::size_t r = 0; r < nu; ++r) dinv[Index(r)] = kd[r] > 0.0 ? 1.0 / kd[r] : 0.0;
-    if (sparse) {
-      for (auto& v : dinv) v *= opt.schur_scale;
-      Eigen::SparseMatrix<double> dg = dinv.asDiagonal() * gm;
-      gtg = Eigen::SparseMatrix<double>(gm.transpose() * dg);
-    } else {
+    std::vector<double> w(nu);
+    for (std::size_t r = 0; r < nu; ++r) w[r] = (kd[r] > 0.0 ? 1.0 / kd[r] : 0.0) * opt.schur_scale;
+    m = sparse_schur_matrix(w, dt);
+  } else {
+    if (schur == PoroSchurApproximation::kJacobiDiagonal && np > 0) {
+      // The diagonal of G^T diag(K')^-1 G.
+      const std::vector<double> kd = stiffness_diagonal(lam_pc);
+      const Eigen::SparseMatrix<double> gm = coupling_matrix();
       for (Index i = 0; i < gm.outerSize(); ++i) {
         double sum = 0.0;
         for (Eigen::SparseMatrix<double>::InnerIterator it(gm, i); it; ++it)
-          sum += it.value() * it.value() * dinv[it.row()];
+          sum += it.value() * it.value() * (kd[std::size_t(it.row())] > 0.0 ? 1.0 / kd[std::size_t(it.row())] : 0.0);
         d_schur[std::size_t(i)] = sum;
       }
     }
-  }
-  for (std::size_t i = 0; i < np; ++i) {
-    trip.emplace_back(int(i), int(i), a_diag(i, dt) + (sparse ? 0.0 : d_schur[i]));
-    for (int f = 0; f < 6; ++f) {
-      const Index j = nb[i][f];
-      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
+    std::vector<Eigen::Triplet<double, int>> trip;
+    trip.reserve(np * 4);
+    for (std::size_t i = 0; i < np; ++i) {
+      trip.emplace_back(int(i), int(i), a_diag(i, dt) + d_schur[i]);
+      for (int f = 0; f < 6; ++f) {
+        const Index j = nb[i][f];
+        if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
+      }
     }
+    m.setFromTriplets(trip.begin(), trip.end());
   }
-  Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
-  m.setFromTriplets(trip.begin(), trip.end());
-  if (sparse) m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
   m.makeCompressed();
   bool factored = false;
   if (schur == PoroSchurApproximation::kSparse && np > 0) {
@@ -618,6 +618,133 @@ Eigen::SparseMatrix<double> PoroelasticStepper::Impl::coupling_matrix() const {
   return gm;
 }
 
+/// The kSparse pressure block A + G^T diag(w) G (lower triangle, compressed columns), from the element
+/// stencils. Each entry is evaluated as Eigen's general sparse product and sum evaluate it (the sum
+/// over the shared displacement dofs r in increasing order of G_ri (w_r G_rj), then A's entry added),
+/// so the matrix and its factor are the same to the bit, in a fraction of the time.
+Eigen::SparseMatrix<double> PoroelasticStepper::Impl::sparse_schur_matrix(const std::vector<double>& w,
+                                                                          double dt) const {
+  const auto& uh = unit_hex();
+  // Rows of G (reduced displacement dof -> pressure dofs, increasing); a dof that two nodes of one
+  // element share (ties) sums their entries in node order, as the triplet assembly does.
+  std::vector<std::uint32_t> row_ptr(nu + 1, 0);
+  for (std::size_t i = 0; i < np; ++i) {
+    const auto n = element_nodes(pel[i]);
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c)
+        if (const Index r = map[3 * n[a] + c]; r >= 0) ++row_ptr[std::size_t(r) + 1];
+  }
+  for (std::size_t r = 0; r < nu; ++r) row_ptr[r + 1] += row_ptr[r];
+  std::vector<std::uint32_t> row_end(row_ptr.begin(), row_ptr.end() - 1), col(row_ptr[nu]);
+  std::vector<double> val(row_ptr[nu]);
+  std::vector<std::array<Index, 24>> dofs(np);  // per pressure dof: its element's reduced dofs, increasing
+  std::vector<std::uint8_t> ndofs(np, 0);
+  for (std::size_t i = 0; i < np; ++i) {
+    const std::size_t e = pel[i];
+    const auto n = element_nodes(e);
+    auto& d = dofs[i];
+    int m = 0;
+    for (int a = 0; a < 8; ++a)
+      for (int c = 0; c < 3; ++c) {
+        const Index r = map[3 * n[a] + c];
+        if (r < 0) continue;
+        const double v = alpha_h2[e] * uh.div[3 * a + c];
+        std::uint32_t& k = row_end[std::size_t(r)];
+        if (k > row_ptr[std::size_t(r)] && col[k - 1] == i) {
+          val[k - 1] += v;
+        } else {
+          col[k] = std::uint32_t(i), val[k] = v, ++k;
+          d[std::size_t(m++)] = r;
+        }
+      }
+    std::sort(d.begin(), d.begin() + m);
+    ndofs[i] = std::uint8_t(m);
+  }
+  Eigen::SparseMatrix<double> out(static_cast<Index>(np), static_cast<Index>(np));
+  std::vector<int> outer(np + 1, 0), inner;
+  std::vector<double> value;
+  inner.reserve(14 * np);
+  value.reserve(14 * np);
+  std::vector<double> acc(np);
+  std::vector<std::uint32_t> seen(np, std::uint32_t(-1)), rows;
+  for (std::size_t j = 0; j < np; ++j) {
+    rows.clear();
+    for (int q = 0; q < ndofs[j]; ++q) {
+      const std::size_t r = std::size_t(dofs[j][std::size_t(q)]);
+      std::uint32_t kj = row_ptr[r];
+      while (col[kj] != j) ++kj;
+      const double y = w[r] * val[kj];  // (diag(w) G)_rj
+      for (std::uint32_t k = kj; k < row_end[r]; ++k) {  // rows i >= j of the lower triangle
+        const std::uint32_t i = col[k];
+        if (seen[i] != j) {
+          seen[i] = std::uint32_t(j), acc[i] = val[k] * y, rows.push_back(i);
+        } else {
+          acc[i] += val[k] * y;
+        }
+      }
+    }
+    // A's entries in this column: the diagonal and the faces to later pressure dofs.
+    auto a_entry = [&](std::uint32_t i) -> std::pair<bool, double> {
+      if (i == j) return {true, a_diag(j, dt) + 0.0};
+      for (int f = 0; f < 6; ++f)
+        if (nb[i][f] == Index(j)) return {true, -dt * t_flow[i][f]};
+      return {false, 0.0};
+    };
+    const std::size_t in_product = rows.size();
+    if (seen[j] != j) rows.push_back(std::uint32_t(j));
+    for (int f = 0; f < 6; ++f)
+      if (const Index i = nb[j][f]; i > Index(j) && seen[std::size_t(i)] != j) rows.push_back(std::uint32_t(i));
+    std::sort(rows.begin(), rows.end());
+    for (const std::uint32_t i : rows) {
+      const bool product = seen[i] == j && in_product > 0;
+      const auto [in_a, a] = a_entry(i);
+      inner.push_back(int(i));
+      value.push_back(in_a ? (product ? a + acc[i] : a + 0.0) : 0.0 + acc[i]);
+    }
+    outer[j + 1] = int(inner.size());
+  }
+  out.resizeNonZeros(Index(inner.size()));
+  std::copy(outer.begin(), outer.end(), out.outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), out.innerIndexPtr());
+  std::copy(value.begin(), value.end(), out.valuePtr());
+  return out;
+}
+
+/// sparse_schur_matrix by Eigen's general sparse product and sum (the former assembly; tests).
+Eigen::SparseMatrix<double> PoroelasticStepper::Impl::sparse_schur_reference(const std::vector<double>& w,
+                                                                             double dt) const {
+  const Eigen::SparseMatrix<double> gm = coupling_matrix();
+  const Eigen::Map<const Eigen::VectorXd> wv(w.data(), Index(w.size()));
+  const Eigen::SparseMatrix<double> dg = wv.asDiagonal() * gm;
+  const Eigen::SparseMatrix<double> gtg(gm.transpose() * dg);
+  std::vector<Eigen::Triplet<double, int>> trip;
+  for (std::size_t i = 0; i < np; ++i) {
+    trip.emplace_back(int(i), int(i), a_diag(i, dt) + 0.0);
+    for (int f = 0; f < 6; ++f) {
+      const Index j = nb[i][f];
+      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
+    }
+  }
+  Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
+  m.setFromTriplets(trip.begin(), trip.end());
+  m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
+  m.makeCompressed();
+  return m;
+}
+
+PoroelasticStepper::LowerTriangle PoroelasticStepper::sparse_schur_matrix(double dt, bool general_product) const {
+  const Impl& m = *impl_;
+  const std::vector<double> kd = m.stiffness_diagonal(m.lam);
+  std::vector<double> w(m.nu);
+  for (std::size_t r = 0; r < m.nu; ++r) w[r] = (kd[r] > 0.0 ? 1.0 / kd[r] : 0.0) * m.opt.schur_scale;
+  const Eigen::SparseMatrix<double> a = general_product ? m.sparse_schur_reference(w, dt) : m.sparse_schur_matrix(w, dt);
+  LowerTriangle out;
+  out.outer.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
+  out.inner.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
+  out.value.assign(a.valuePtr(), a.valuePtr() + a.nonZeros());
+  return out;
+}
+
 void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::vector<double>& z) const {
   const PoroPreconditioner& P = *pc;
   z.assign(nu + np, 0.0);
@@ -630,24 +757,23 @@ void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::v
       zp = P.pic->solve(rp);
   };
   // The two blocks are independent. The pressure factor's triangular solves are sequential and the
-  // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block
-  // goes on its own thread beside the cycle (same numbers either way). Not inside a parallel region:
-  // there (a study evaluating candidates side by side) the other candidates hold the cores.
-  std::thread side;
-  if (np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel())
-    side = std::thread(pressure);
+  // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block runs
+  // on its own thread while the cycle is on those levels (same numbers either way; beside the whole
+  // cycle it would slow the two-thread fine level by a quarter). Not inside a parallel region: there
+  // (a study evaluating candidates side by side) the other candidates hold the cores.
+  const bool beside = np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel();
   if (P.mg) {
     expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
-    P.mg->apply_preconditioner(work_u, work_y);
+    if (beside)
+      P.mg->apply_preconditioner(work_u, work_y, std::function<void()>(pressure));
+    else
+      P.mg->apply_preconditioner(work_u, work_y);
     restrict_add(work_y, z);
   } else {
 #pragma omp parallel for schedule(static)
     for (Index i = 0; i < Index(nu); ++i) z[std::size_t(i)] = P.inv_kdiag[std::size_t(i)] * r[std::size_t(i)];
   }
-  if (side.joinable())
-    side.join();
-  else if (np > 0)
-    pressure();
+  if (!beside && np > 0) pressure();
 }
 
 /// Preconditioned MINRES (Paige–Saunders recurrences in the preconditioned inner product).

@@ -119,8 +119,8 @@ struct PoroelasticOptions {
   /// for smooth modes; on the day-6 defect model c = 4 cut iterations by 1.2x against c = 1 (2 and 8 less).
   double schur_scale = 4.0;
   /// MINRES with the multigrid block on more than one OpenMP thread: the pressure block's solve runs on
-  /// a thread of its own beside the multigrid cycle (whose coarse levels use one thread). The numbers
-  /// are the same either way.
+  /// a thread of its own while the multigrid cycle is on its coarse levels, which use one thread
+  /// (ElasticSolver::apply_preconditioner). The numbers are the same either way.
   bool overlap_pressure_solve = true;
   /// The first rule broken, if any (keys: the member names, "multigrid.<name>").
   core::Violation validate() const;
@@ -232,6 +232,16 @@ class PoroelasticStepper {
   double last_relative_residual() const;
   /// Unknowns of the coupled system (free displacement dofs + pressure dofs).
   std::size_t num_unknowns() const;
+
+  /// A sparse symmetric matrix's lower triangle in compressed columns (tests).
+  struct LowerTriangle {
+    std::vector<int> outer, inner;
+    std::vector<double> value;
+  };
+  /// The kSparse pressure block A + c G^T diag(K)^-1 G for step length dt, with the drained stiffness
+  /// diagonal K, as the preconditioner assembles it from the element stencils, or (`general_product`)
+  /// by Eigen's general sparse product and sum: the reference the stencil assembly must match to the bit.
+  LowerTriangle sparse_schur_matrix(double dt, bool general_product) const;
 
  private:
   friend class PoroelasticSequence;

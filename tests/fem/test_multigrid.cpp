@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include "bench/fem/synthetic_model.hpp"
@@ -217,6 +218,27 @@ TEST(Multigrid, WCycleAndBlockIndependentOfThreadCount) {
   const ElasticSolution b = solve_elastic(p, o);
   ASSERT_EQ(a.iterations, b.iterations);
   EXPECT_EQ(a.displacement_mm, b.displacement_mm);
+}
+
+// Work handed to apply_preconditioner runs once, on a thread of its own when the cycle has a
+// single-threaded coarse level below a multi-threaded one (here: 59 k fine dofs, 2 threads), after the
+// cycle otherwise; the cycle's result is the same either way.
+TEST(Multigrid, WorkBesideTheCoarseLevelsRunsOnceAndChangesNothing) {
+  const ElasticProblem p = testing::checker(26, 100.0f, 1.0f);
+  for (const int threads : {1, 2}) {
+    SolverOptions o;
+    o.threads = threads;
+    const ElasticSolver s(p, o);
+    const std::vector<double> in = random_free(s, 7);
+    std::vector<double> plain, beside;
+    s.apply_preconditioner(in, plain);
+    int runs = 0;
+    std::thread::id where;
+    s.apply_preconditioner(in, beside, [&] { ++runs, where = std::this_thread::get_id(); });
+    EXPECT_EQ(runs, 1);
+    EXPECT_EQ(where != std::this_thread::get_id(), threads == 2) << threads << " threads";
+    EXPECT_EQ(plain, beside);
+  }
 }
 
 }  // namespace

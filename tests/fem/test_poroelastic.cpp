@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include <omp.h>
@@ -452,4 +453,35 @@ TEST(PoroelasticSolver, SparseSchurMinresMatchesDirectInSealedPores) {
   EXPECT_GT(pmax, 0.0);
   EXPECT_LT(dp, 1e-5 * pmax);
   EXPECT_LT(du, 1e-5 * umax);
+}
+
+// The preconditioner's pressure block, assembled from the element stencils, is Eigen's general sparse
+// product and sum to the bit (pattern and values), also with void elements, struts, fixed and drained
+// nodes, spatially varying fluid properties and tied dofs (two nodes of one element sharing a dof).
+TEST(PoroelasticSolver, StencilSchurAssemblyIsTheGeneralProductToTheBit) {
+  const auto base = confined_lattice(2);
+  auto prob = base;
+  const auto& g = prob.solid.grid;
+  for (std::size_t e = 0; e < g.size(); ++e) {
+    if (prob.biot_alpha[e] == 0.0f) continue;
+    prob.permeability_mm4_per_Ns[e] = float(0.01 * (1.0 + double(e % 7)));
+    prob.biot_alpha[e] = float(0.6 + 0.05 * double(e % 5));
+    prob.solid.youngs_MPa[e] = float(0.2 * (1.0 + double(e % 11)));
+  }
+  for (int i = 0; i < g.nx; ++i) prob.solid.youngs_MPa[g.index(i, 1, 3)] = 0.0f;  // a void row
+  // Tie the x components of two nodes of pore element (1, 1, 1).
+  const std::size_t a = node_index(g, 1, 1, 2), b = node_index(g, 2, 1, 2);
+  const std::vector<std::vector<std::size_t>> ties = {{3 * a, 3 * b}};
+  for (const double dt : {0.5, 0.05}) {
+    const fem::PoroelasticStepper stepper(prob, fem::PoroelasticOptions{}, ties);
+    const auto stencil = stepper.sparse_schur_matrix(dt, false), general = stepper.sparse_schur_matrix(dt, true);
+    ASSERT_GT(general.value.size(), general.outer.size());
+    EXPECT_EQ(stencil.outer, general.outer);
+    EXPECT_EQ(stencil.inner, general.inner);
+    ASSERT_EQ(stencil.value.size(), general.value.size());
+    std::size_t differ = 0;
+    for (std::size_t k = 0; k < general.value.size(); ++k)
+      differ += std::memcmp(&stencil.value[k], &general.value[k], sizeof(double)) != 0;
+    EXPECT_EQ(differ, 0u) << "dt " << dt;
+  }
 }
