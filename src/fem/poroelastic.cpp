@@ -15,7 +15,9 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <exception>
 #include <functional>
+#include <thread>
 
 #include <omp.h>
 
@@ -205,6 +207,7 @@ struct PoroelasticStepper::Impl {
   void apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const;
   void factor_direct(double dt);
   void build_preconditioner(double dt);
+  void build_pressure_block(double dt);
   Eigen::SparseMatrix<double> coupling_matrix() const;
   Eigen::SparseMatrix<double> sparse_schur_matrix(const std::vector<double>& w, double dt) const;
   Eigen::SparseMatrix<double> sparse_schur_reference(const std::vector<double>& w, double dt) const;
@@ -484,10 +487,11 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   P.inv_kdiag = std::move(inv_kdiag_kept);
   ++P.builds;
   lam_pc = lam;
+  ElasticProblem stiff;
   if (cap > 0.0) {
     // Stiffened (towards undrained) moduli for the preconditioner; the Schur term follows them.
     const double vol = h * h * h;
-    ElasticProblem stiff = prob.solid;
+    stiff = prob.solid;
     for (std::size_t i = 0; i < np; ++i) {
       const std::size_t e = pel[i];
       const double a = prob.biot_alpha[e];
@@ -498,15 +502,49 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
       d_schur[i] = a * a * vol / (lam_new + 2.0 * mu[e]);
       lam_pc[e] = lam_new;
     }
-    if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid) P.mg = std::make_unique<ElasticSolver>(stiff, opt.multigrid);
   }
-  if (opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !P.mg) {
-    P.mg = std::make_unique<ElasticSolver>(prob.solid, opt.multigrid);
+  const bool build_multigrid = opt.mechanics == PoroMechanicsPreconditioner::kMultigrid && !P.mg;
+  auto displacement_block = [&] {
+    if (build_multigrid) P.mg = std::make_unique<ElasticSolver>(cap > 0.0 ? stiff : prob.solid, opt.multigrid);
+    if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && P.inv_kdiag.size() != nu) {
+      P.inv_kdiag = stiffness_diagonal(lam);
+      for (auto& v : P.inv_kdiag) v = 1.0 / v;
+    }
+  };
+  // The two blocks are independent: with a second core the pressure block's assembly and factor
+  // (sequential) are made on a thread of their own while the multigrid hierarchy is built. Same
+  // numbers either way; not inside a parallel region (see precondition()).
+  if (build_multigrid && np > 0 && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel()) {
+    std::exception_ptr failed;
+    std::thread side([&] {
+      try {
+        build_pressure_block(dt);
+      } catch (...) {
+        failed = std::current_exception();
+      }
+    });
+    try {
+      displacement_block();
+    } catch (...) {
+      side.join();
+      throw;
+    }
+    side.join();
+    if (failed) std::rethrow_exception(failed);
+  } else {
+    displacement_block();
+    build_pressure_block(dt);
   }
-  if (opt.mechanics == PoroMechanicsPreconditioner::kJacobi && P.inv_kdiag.size() != nu) {
-    P.inv_kdiag = stiffness_diagonal(lam);
-    for (auto& v : P.inv_kdiag) v = 1.0 / v;
-  }
+  P.dt = dt;
+  P.nu = nu;
+  P.np = np;
+  P.built_by = id;
+}
+
+/// The pressure block of the MINRES preconditioner: A (= S + dt H) plus the Schur term of the chosen
+/// approximation, factored.
+void PoroelasticStepper::Impl::build_pressure_block(double dt) {
+  PoroPreconditioner& P = *pc;
   // Pressure block: A (= S + dt H) plus the Schur term of the chosen approximation.
   PoroSchurApproximation schur = opt.schur;
   if (schur == PoroSchurApproximation::kSparse && np > opt.sparse_schur_max_pressure_dofs)
@@ -571,10 +609,6 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
     P.pic = std::make_unique<Eigen::IncompleteCholesky<double, Eigen::Lower>>();
     P.pic->compute(m);
   }
-  P.dt = dt;
-  P.nu = nu;
-  P.np = np;
-  P.built_by = id;
 }
 
 /// Diagonal of the displacement stiffness on the reduced dofs for per-element lambda `lam_e` (mu as is).
