@@ -4,7 +4,7 @@
 # on the next repeat), so both meet the same load. Per run: wall and CPU time, the split from
 # evaluation.json's timing_s, peak RSS (/usr/bin/time), the ingrowth at the horizon and the load
 # average just before; per design and horizon the base/new ratio of the medians, and whether the two
-# builds gave the same ingrowth on every day.
+# builds gave the same ingrowth on every day and the same timeseries.csv (every column).
 #   bench/evaluate/bench_evaluate.sh BASE_EXE NEW_EXE [options]
 #     --designs LIST     comma-separated design files (default designs/axial_type2.toml,designs/radial_type1.toml)
 #     --days LIST        horizons (default 60,150)
@@ -84,6 +84,7 @@ for design in "${dlist[@]}"; do
           "$solves" "$(( rss_kb / 1024 ))" "$ing" "$load"
         walls[$which]="${walls[$which]} $wall_s"
         ingrowth_days "$out/timeseries.csv" > "$tmp/$name-$days-$which.ingrowth"
+        cp "$out/timeseries.csv" "$tmp/$name-$days-$which.timeseries"
       done
       rm -rf "$tmp/$name-$days-"*"-$r"
     done
@@ -92,10 +93,13 @@ for design in "${dlist[@]}"; do
     mn=$(echo "${walls[new]}" | median)
     same=differ
     cmp -s "$tmp/$name-$days-base.ingrowth" "$tmp/$name-$days-new.ingrowth" && same=identical
+    # Every column of every day (cell counts, tissue fractions, stresses, stimulus bands, fronts).
+    series=differs
+    cmp -s "$tmp/$name-$days-base.timeseries" "$tmp/$name-$days-new.timeseries" && series=identical
     diff_pts=$(paste "$tmp/$name-$days-base.ingrowth" "$tmp/$name-$days-new.ingrowth" |
       awk '{ d = $4 - $2; if (d < 0) d = -d; if (d > m) m = d } END { printf "%.3f", m + 0 }')
-    summary+=("$(printf "%-22s %5s days: base %.1f s, new %.1f s (medians of %d), speed-up %.2fx; ingrowth %s (largest daily difference %s points)" \
-      "$name" "$days" "$mb" "$mn" "$repeat" "$(awk -v a="$mb" -v b="$mn" 'BEGIN { print a / b }')" "$same" "$diff_pts")")
+    summary+=("$(printf "%-22s %5s days: base %.1f s, new %.1f s (medians of %d), speed-up %.2fx; ingrowth %s (largest daily difference %s points); whole timeseries %s" \
+      "$name" "$days" "$mb" "$mn" "$repeat" "$(awk -v a="$mb" -v b="$mn" 'BEGIN { print a / b }')" "$same" "$diff_pts" "$series")")
   done
 done
 echo

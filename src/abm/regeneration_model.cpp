@@ -157,6 +157,7 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
   phenotype_.assign(ne, kNoStimulus);
   elem_cells_.assign(ne, 0);
   elem_cells_start_.assign(ne, 0);
+  elem_type_cells_.assign(ne * kNumCellTypes, 0);
   for (const std::uint32_t s : sites_) pore_sites_ += labels_[s] == std::uint8_t(Label::kPore);
 
   // Blocks of block_elements_^3 elements, 8 colours by block parity. A block's work reaches at most
@@ -200,21 +201,74 @@ std::uint32_t RegenerationModel::element_of(std::size_t s) const {
   return std::uint32_t(elements_.index(int(i) / k_, int(j) / k_, int(k) / k_));
 }
 
-void RegenerationModel::count_cell(std::uint32_t e, int delta) {
-  // Blocks of one colour may add cells to the same neighbouring element: relaxed atomic updates
-  // commute, so the counts stay deterministic.
-  std::atomic_ref<std::uint32_t> c(elem_cells_[e]);
+namespace {
+void add_relaxed(std::uint32_t& counter, int delta) {
+  std::atomic_ref<std::uint32_t> c(counter);
   if (delta > 0) c.fetch_add(std::uint32_t(delta), std::memory_order_relaxed);
   else c.fetch_sub(std::uint32_t(-delta), std::memory_order_relaxed);
+}
+std::uint32_t load_relaxed(const std::uint32_t& counter) {
+  return std::atomic_ref<std::uint32_t>(const_cast<std::uint32_t&>(counter)).load(std::memory_order_relaxed);
+}
+}  // namespace
+
+void RegenerationModel::count_cell(std::uint32_t e, Cell type, int delta) {
+  // Blocks of one colour may add cells to the same neighbouring element: relaxed atomic updates
+  // commute, so the counts stay deterministic.
+  add_relaxed(elem_cells_[e], delta);
+  add_relaxed(elem_type_cells_[std::size_t(e) * kNumCellTypes + std::uint8_t(type)], delta);
+}
+
+void RegenerationModel::count_retyped(std::uint32_t e, Cell from, Cell to, std::uint32_t n) {
+  add_relaxed(elem_type_cells_[std::size_t(e) * kNumCellTypes + std::uint8_t(from)], -int(n));
+  add_relaxed(elem_type_cells_[std::size_t(e) * kNumCellTypes + std::uint8_t(to)], int(n));
+}
+
+std::uint32_t RegenerationModel::cells_of(std::uint32_t e, Cell type) const {
+  return load_relaxed(elem_type_cells_[std::size_t(e) * kNumCellTypes + std::uint8_t(type)]);
+}
+
+// Every cell-space site of element e and of its face neighbours holds a cell, so no cell of e has a
+// free face neighbour to divide into. Read during proliferation, where counts only grow (a count is
+// raised after its cell is placed), so a true answer stays true for the rest of the phase whatever
+// the other blocks do.
+bool RegenerationModel::neighbourhood_full(std::uint32_t e) const {
+  auto full = [&](std::size_t x) { return load_relaxed(elem_cells_[x]) >= element_sites_[x].end - element_sites_[x].begin; };
+  if (!full(e)) return false;
+  const int n[3] = {elements_.nx, elements_.ny, elements_.nz};
+  int c[3] = {int(e % std::uint32_t(n[0])), int((e / std::uint32_t(n[0])) % std::uint32_t(n[1])),
+              int(e / (std::uint32_t(n[0]) * std::uint32_t(n[1])))};
+  for (int d = 0; d < 3; ++d)
+    for (const int step : {-1, 1}) {
+      int q[3] = {c[0], c[1], c[2]};
+      q[d] += step;
+      if (q[d] < 0 || q[d] >= n[d]) continue;
+      if (!full(elements_.index(q[0], q[1], q[2]))) return false;
+    }
+  return true;
+}
+
+// Whether cells of this type (not MSCs) die under phenotype p (MSCs always do).
+bool RegenerationModel::dies(Cell c, Phenotype p) const {
+  if (c == Cell::kMsc) return true;
+  if (p == Phenotype::kResorption) return true;
+  if (favoured_cell(p) == c) return false;
+  return !is_osteoblast(c) || options_.osteoblast_apoptosis_outside_bone_stimulus;
 }
 
 void RegenerationModel::recount_elements() {
   const std::int64_t ne = std::int64_t(element_sites_.size());
+  elem_type_cells_.assign(std::size_t(ne) * kNumCellTypes, 0);
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::int64_t e = 0; e < ne; ++e) {
     std::uint32_t n = 0;
-    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end; ++i)
-      n += cell_[sites_[i]] != 0;
+    std::uint32_t* by_type = &elem_type_cells_[std::size_t(e) * kNumCellTypes];
+    for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end; ++i) {
+      const std::uint8_t c = cell_[sites_[i]];
+      n += c != 0;
+      ++by_type[c];
+    }
+    by_type[0] = 0;
     elem_cells_[std::size_t(e)] = n;
   }
 }
@@ -257,10 +311,11 @@ void RegenerationModel::update_surface_around(std::size_t s) {
 void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   if (site >= cell_.size() || !is_cell_space(site))
     throw std::invalid_argument("place_cell: site " + std::to_string(site) + " is not cell space");
-  const bool was = cell_[site] != 0, is = cell != Cell::kNone;
-  if (was != is) count_cell(element_of(site), is ? 1 : -1);
+  const Cell before = Cell(cell_[site]);
+  if (before != Cell::kNone) count_cell(element_of(site), before, -1);
+  if (cell != Cell::kNone) count_cell(element_of(site), cell, 1);
   cell_[site] = std::uint8_t(cell);
-  age_[site] = is ? std::uint8_t(std::clamp(age_days, 0, 255)) : 0;
+  age_[site] = cell != Cell::kNone ? std::uint8_t(std::clamp(age_days, 0, 255)) : 0;
   mark_[site] = 0;
   tissue_[site] = std::uint8_t(matrix_of(cell));
   update_surface_around(site);
@@ -452,11 +507,21 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
   const std::uint8_t ph = phenotype_[e];
   if (ph == kNoStimulus || elem_cells_[e] == 0) return;
   const auto p = Phenotype(ph);
+  // Nothing to act on (no MSC to differentiate or die, no cell of a type that dies here): the
+  // element's draws would change nothing.
+  bool acts = false;
+  for (int t = 1; t < kNumCellTypes && !acts; ++t)
+    acts = cells_of(e, Cell(t)) > 0 && (Cell(t) == Cell::kMsc || (options_.enable_apoptosis && dies(Cell(t), p)));
+  if (!acts) return;
   core::Rng rng(options_.seed, stream_id(day, kPhaseDifferentiation, e));
+  // Only the MSCs and the types that die here are listed (the others are never drawn from).
+  std::uint32_t wanted = 1u << std::uint8_t(Cell::kMsc);
+  for (int t = 2; t < kNumCellTypes; ++t)
+    if (options_.enable_apoptosis && dies(Cell(t), p)) wanted |= 1u << t;
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
     const std::uint32_t s = sites_[i];
-    if (cell_[s] != 0) sc.by_type[cell_[s]].push_back(s);
+    if ((wanted >> cell_[s]) & 1u) sc.by_type[cell_[s]].push_back(s);
   }
   auto& msc = sc.by_type[std::size_t(Cell::kMsc)];
   if (options_.enable_differentiation && p != Phenotype::kResorption && !msc.empty()) {
@@ -478,6 +543,7 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
       mark_[s] = kActed;
       update_surface_around(s);
     }
+    if (n > 0) count_retyped(e, Cell::kMsc, Cell(target), std::uint32_t(n));
     if (n > 0)  // the MSCs left to die
       msc.erase(std::remove_if(msc.begin(), msc.end(), [&](std::uint32_t s) { return mark_[s] == kActed; }),
                 msc.end());
@@ -486,20 +552,14 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
   for (int t = 1; t < kNumCellTypes; ++t) {
     const Cell c = Cell(t);
     double rate = 0;
-    bool dies = false;
     switch (c) {
-      case Cell::kMsc: rate = options_.msc_apoptosis; dies = true; break;
+      case Cell::kMsc: rate = options_.msc_apoptosis; break;
       case Cell::kFibroblast: rate = options_.fibroblast_apoptosis; break;
       case Cell::kChondrocyte: rate = options_.chondrocyte_apoptosis; break;
       default: rate = options_.osteoblast_apoptosis; break;
     }
-    if (c != Cell::kMsc) {
-      if (p == Phenotype::kResorption) dies = true;
-      else if (favoured_cell(p) == c) dies = false;
-      else dies = !is_osteoblast(c) || options_.osteoblast_apoptosis_outside_bone_stimulus;
-    }
     auto& v = sc.by_type[std::size_t(t)];
-    if (!dies || v.empty()) continue;
+    if (!dies(c, p) || v.empty()) continue;
     const std::size_t n = std::min(events(rate, v.size(), rng), v.size());
     choose_front(v, n, rng);
     for (std::size_t i = 0; i < n; ++i) {
@@ -508,18 +568,25 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
       mark_[v[i]] = 0;
       if (c != Cell::kMsc) update_surface_around(v[i]);
     }
-    if (n > 0) count_cell(e, -int(n));
+    if (n > 0) count_cell(e, c, -int(n));
   }
 }
 
 void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
   const std::uint8_t ph = phenotype_[e];
   if (elem_cells_[e] == 0) return;
+  // Skipped where no type here divides today or no cell has room to: the draws would change nothing.
+  const Cell favoured = ph == kNoStimulus ? Cell::kNone : favoured_cell(Phenotype(ph));
+  if (cells_of(e, Cell::kMsc) == 0 && (favoured == Cell::kNone || favoured == Cell::kMsc || cells_of(e, favoured) == 0))
+    return;
+  if (neighbourhood_full(e)) return;
   core::Rng rng(options_.seed, stream_id(day, kPhaseProliferation, e));
+  // Only the types that divide here are listed: MSCs and the favoured type.
+  const std::uint32_t wanted = (1u << std::uint8_t(Cell::kMsc)) | (favoured == Cell::kNone ? 0u : 1u << std::uint8_t(favoured));
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
     const std::uint32_t s = sites_[i];
-    if (cell_[s] != 0 && mark_[s] == 0 &&
+    if (((wanted >> cell_[s]) & 1u) && mark_[s] == 0 &&
         !(sources_.marrow_cells_migrate_only && labels_[s] == std::uint8_t(Label::kMarrow)))
       sc.by_type[cell_[s]].push_back(s);
   }
@@ -555,7 +622,7 @@ void RegenerationModel::proliferate(std::uint32_t e, int day, Scratch& sc) {
       mark_[q] = kActed;
       mark_[s] = kActed;
       if (c != Cell::kMsc) update_surface_around(q);
-      count_cell(element_of(q), 1);
+      count_cell(element_of(q), c, 1);
     }
   }
 }
@@ -565,7 +632,7 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
   list.clear();
   for (std::uint32_t x = block_elems_[b].begin; x < block_elems_[b].end; ++x) {
     const std::uint32_t e = block_elem_list_[x];
-    if (elem_cells_[e] == 0) continue;
+    if (cells_of(e, Cell::kMsc) == 0) continue;
     for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
       const std::uint32_t s = sites_[i];
       if (cell_[s] == std::uint8_t(Cell::kMsc) && mark_[s] == 0) list.push_back(s);
@@ -608,15 +675,15 @@ void RegenerationModel::migrate_block(std::uint32_t b, int day, Scratch& sc) {
       s = q;
     }
     if (removed) {
-      count_cell(element_of(from), -1);
+      count_cell(element_of(from), Cell::kMsc, -1);
       continue;
     }
     mark_[s] = kMigrated;
     if (s != from) {
       const std::uint32_t e0 = element_of(from), e1 = element_of(s);
       if (e0 != e1) {
-        count_cell(e0, -1);
-        count_cell(e1, 1);
+        count_cell(e0, Cell::kMsc, -1);
+        count_cell(e1, Cell::kMsc, 1);
       }
     }
   }

@@ -157,7 +157,11 @@ class RegenerationModel {
   void rebuild_surface_bits();
   std::uint32_t element_of(std::size_t site) const;
   bool is_cell_space(std::size_t site) const;
-  void count_cell(std::uint32_t element, int delta);
+  void count_cell(std::uint32_t element, Cell type, int delta);
+  void count_retyped(std::uint32_t element, Cell from, Cell to, std::uint32_t n);
+  std::uint32_t cells_of(std::uint32_t element, Cell type) const;
+  bool neighbourhood_full(std::uint32_t element) const;
+  bool dies(Cell type, Phenotype p) const;
   void recount_elements();
   void end_of_day();
   double activity(int day) const;
@@ -185,6 +189,9 @@ class RegenerationModel {
   std::vector<Span> element_sites_;       ///< per element: range in sites_
   std::vector<std::uint32_t> elem_cells_;        ///< per element: cells in it now (atomic updates)
   std::vector<std::uint32_t> elem_cells_start_;  ///< per element: cells at the start of the day
+  /// Per element, kNumCellTypes counts (type fastest, index 0 unused): cells of each type now (atomic
+  /// updates). They let the daily phases skip elements in which a rule has nothing to act on.
+  std::vector<std::uint32_t> elem_type_cells_;
   std::size_t pore_sites_ = 0;
   std::vector<std::uint32_t> sites_;      ///< cell-space site indices grouped by element
   std::vector<std::uint8_t> phenotype_;   ///< per element, this day's Phenotype (255: no stimulus)
