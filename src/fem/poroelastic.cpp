@@ -180,7 +180,7 @@ struct PoroelasticStepper::Impl {
   std::shared_ptr<PoroPreconditioner> pc = std::make_shared<PoroPreconditioner>();
   std::uint64_t id = next_stepper_id();
   // Work vectors of apply() and precondition() (full displacement, pressure); not for concurrent use.
-  mutable std::vector<double> work_u, work_y, work_p, work_ap, work_gu;
+  mutable std::vector<double> work_u, work_y;
   std::vector<double> lam_pc;      // per element: lambda of the preconditioner's displacement block
 
   std::array<std::size_t, 8> element_nodes(std::size_t e) const {
@@ -201,10 +201,11 @@ struct PoroelasticStepper::Impl {
   void setup(const std::vector<std::vector<std::size_t>>& ties);
   void apply(const std::vector<double>& x, std::vector<double>& y, double dt) const;
   void gtu(const std::vector<double>& ufull, std::vector<double>& out) const;
+  double gtu_row(std::size_t i, const double* ufull) const;  // (G^T u)_i, u full size
+  double a_row(std::size_t i, const double* pv, double dt) const;  // (A p)_i
   void expand(const std::vector<double>& x, std::vector<double>& ufull) const;
   void restrict_add(const std::vector<double>& ufull, std::vector<double>& y) const;
   double a_diag(std::size_t i, double dt) const;
-  void apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const;
   void factor_direct(double dt);
   void build_preconditioner(double dt);
   void build_pressure_block(double dt);
@@ -374,17 +375,28 @@ void PoroelasticStepper::Impl::restrict_add(const std::vector<double>& ufull, st
 }
 
 void PoroelasticStepper::Impl::gtu(const std::vector<double>& ufull, std::vector<double>& out) const {
-  const auto& uh = unit_hex();
   out.assign(np, 0.0);
 #pragma omp parallel for schedule(static)
-  for (Index i = 0; i < Index(np); ++i) {
-    const std::size_t e = pel[std::size_t(i)];
-    const auto n = element_nodes(e);
-    double s = 0.0;
-    for (int a = 0; a < 8; ++a)
-      for (int c = 0; c < 3; ++c) s += uh.div[3 * a + c] * ufull[3 * n[a] + c];
-    out[std::size_t(i)] = alpha_h2[e] * s;
+  for (Index i = 0; i < Index(np); ++i) out[std::size_t(i)] = gtu_row(std::size_t(i), ufull.data());
+}
+
+double PoroelasticStepper::Impl::gtu_row(std::size_t i, const double* ufull) const {
+  const auto& uh = unit_hex();
+  const std::size_t e = pel[i];
+  const auto n = element_nodes(e);
+  double s = 0.0;
+  for (int a = 0; a < 8; ++a)
+    for (int c = 0; c < 3; ++c) s += uh.div[3 * a + c] * ufull[3 * n[a] + c];
+  return alpha_h2[e] * s;
+}
+
+double PoroelasticStepper::Impl::a_row(std::size_t i, const double* pv, double dt) const {
+  double s = a_diag(i, dt) * pv[i];
+  for (int f = 0; f < 6; ++f) {
+    const Index j = nb[i][f];
+    if (j >= 0) s -= dt * t_flow[i][f] * pv[std::size_t(j)];
   }
+  return s;
 }
 
 double PoroelasticStepper::Impl::a_diag(std::size_t i, double dt) const {
@@ -393,47 +405,49 @@ double PoroelasticStepper::Impl::a_diag(std::size_t i, double dt) const {
   return d;
 }
 
-void PoroelasticStepper::Impl::apply_a(const std::vector<double>& pv, std::vector<double>& out, double dt) const {
-  out.assign(np, 0.0);
-#pragma omp parallel for schedule(static)
-  for (Index i = 0; i < Index(np); ++i) {
-    double s = a_diag(std::size_t(i), dt) * pv[std::size_t(i)];
-    for (int f = 0; f < 6; ++f) {
-      const Index j = nb[std::size_t(i)][f];
-      if (j >= 0) s -= dt * t_flow[std::size_t(i)][f] * pv[std::size_t(j)];
-    }
-    out[std::size_t(i)] = s;
-  }
-}
-
 /// y = [K u - G p; -G^T u - A p] for x = [u (reduced); p (pressure dofs)].
 void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<double>& y, double dt) const {
+  // One parallel region (a product is short: the thread wake-ups of a region per loop were a sizeable
+  // part of it); every entry is computed as in expand, the colour loops, restrict_add, a_row and gtu_row.
   std::vector<double>& ufull = work_u;
   std::vector<double>& yfull = work_y;
-  yfull.assign(3 * nn, 0.0);
-  expand(x, ufull);
-  for (const auto& elems : colour) {
-#pragma omp parallel for schedule(static)
-    for (Index q = 0; q < Index(elems.size()); ++q) {
-      const std::size_t e = elems[std::size_t(q)];
-      const auto n = element_nodes(e);
-      double ue[24], fe[24];
-      for (int a = 0; a < 8; ++a)
-        for (int c = 0; c < 3; ++c) ue[3 * a + c] = ufull[3 * n[a] + c];
-      const double gp = pidx[e] >= 0 ? alpha_h2[e] * x[nu + std::size_t(pidx[e])] : 0.0;
-      element_force(ue, lam[e] * h, mu[e] * h, gp, fe);
-      for (int a = 0; a < 8; ++a)
-        for (int c = 0; c < 3; ++c) yfull[3 * n[a] + c] += fe[3 * a + c];
+  const Index ndof = Index(3 * nn);
+  ufull.resize(3 * nn);
+  yfull.resize(3 * nn);
+  y.resize(nu + np);
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (Index d = 0; d < ndof; ++d) {
+      const Index r = map[std::size_t(d)];
+      ufull[std::size_t(d)] = r >= 0 ? x[std::size_t(r)] : 0.0;
+      yfull[std::size_t(d)] = 0.0;
     }
+    for (const auto& elems : colour) {
+#pragma omp for schedule(static)
+      for (Index q = 0; q < Index(elems.size()); ++q) {
+        const std::size_t e = elems[std::size_t(q)];
+        const auto n = element_nodes(e);
+        double ue[24], fe[24];
+        for (int a = 0; a < 8; ++a)
+          for (int c = 0; c < 3; ++c) ue[3 * a + c] = ufull[3 * n[a] + c];
+        const double gp = pidx[e] >= 0 ? alpha_h2[e] * x[nu + std::size_t(pidx[e])] : 0.0;
+        element_force(ue, lam[e] * h, mu[e] * h, gp, fe);
+        for (int a = 0; a < 8; ++a)
+          for (int c = 0; c < 3; ++c) yfull[3 * n[a] + c] += fe[3 * a + c];
+      }
+    }
+#pragma omp for schedule(static) nowait
+    for (Index r = 0; r < Index(nu); ++r) {
+      double s = 0.0;
+      for (Index q = red_ptr[std::size_t(r)]; q < red_ptr[std::size_t(r) + 1]; ++q) s += yfull[std::size_t(red_list[std::size_t(q)])];
+      y[std::size_t(r)] = 0.0 + s;
+    }
+    const double* pv = x.data() + nu;
+#pragma omp for schedule(static)
+    for (Index i = 0; i < Index(np); ++i)
+      y[nu + std::size_t(i)] = -gtu_row(std::size_t(i), ufull.data()) - a_row(std::size_t(i), pv, dt);
   }
-  y.assign(nu + np, 0.0);
-  restrict_add(yfull, y);
-  std::vector<double>& pv = work_p;
-  pv.assign(x.begin() + Index(nu), x.end());
-  apply_a(pv, work_ap, dt);
-  gtu(ufull, work_gu);
-#pragma omp parallel for schedule(static)
-  for (Index i = 0; i < Index(np); ++i) y[nu + std::size_t(i)] = -work_gu[std::size_t(i)] - work_ap[std::size_t(i)];
 }
 
 void PoroelasticStepper::Impl::factor_direct(double dt) {
