@@ -159,6 +159,8 @@ RegenerationModel::RegenerationModel(const core::Grid3& lattice, std::vector<std
   elem_cells_start_.assign(ne, 0);
   elem_type_cells_.assign(ne * kNumCellTypes, 0);
   for (const std::uint32_t s : sites_) pore_sites_ += labels_[s] == std::uint8_t(Label::kPore);
+  elem_pore_tissue_.assign(ne * kNumTissueTypes, 0);
+  for (std::size_t e = 0; e < ne; ++e) recount_pore_tissue(e);
 
   // Blocks of block_elements_^3 elements, 8 colours by block parity. A block's work reaches at most
   // J = max(2, jumps a day) sites beyond it (a migrating MSC: J; a daughter: 1, whose neighbours'
@@ -256,6 +258,15 @@ bool RegenerationModel::dies(Cell c, Phenotype p) const {
   return !is_osteoblast(c) || options_.osteoblast_apoptosis_outside_bone_stimulus;
 }
 
+void RegenerationModel::recount_pore_tissue(std::size_t e) {
+  std::uint32_t* n = &elem_pore_tissue_[e * kNumTissueTypes];
+  std::fill(n, n + kNumTissueTypes, 0u);
+  for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
+    const std::uint32_t s = sites_[i];
+    if (labels_[s] == std::uint8_t(Label::kPore)) ++n[tissue_[s]];
+  }
+}
+
 void RegenerationModel::recount_elements() {
   const std::int64_t ne = std::int64_t(element_sites_.size());
   elem_type_cells_.assign(std::size_t(ne) * kNumCellTypes, 0);
@@ -317,7 +328,13 @@ void RegenerationModel::place_cell(std::size_t site, Cell cell, int age_days) {
   cell_[site] = std::uint8_t(cell);
   age_[site] = cell != Cell::kNone ? std::uint8_t(std::clamp(age_days, 0, 255)) : 0;
   mark_[site] = 0;
-  tissue_[site] = std::uint8_t(matrix_of(cell));
+  const auto tissue = std::uint8_t(matrix_of(cell));
+  if (labels_[site] == std::uint8_t(Label::kPore) && tissue_[site] != tissue) {
+    std::uint32_t* n = &elem_pore_tissue_[std::size_t(element_of(site)) * kNumTissueTypes];
+    --n[tissue_[site]];
+    ++n[tissue];
+  }
+  tissue_[site] = tissue;
   update_surface_around(site);
 }
 
@@ -380,6 +397,7 @@ void RegenerationModel::restore_state(std::span<const std::uint8_t> state) {
   }
   rebuild_surface_bits();
   recount_elements();
+  for (std::size_t e = 0; e < element_sites_.size(); ++e) recount_pore_tissue(e);
 }
 
 void RegenerationModel::rebuild_surface_bits() {
@@ -698,17 +716,20 @@ void RegenerationModel::end_of_day() {
     // An element empty at the start and at the end of the day had no cell change its tissue.
     if (elem_cells_[std::size_t(e)] == 0 && elem_cells_start_[std::size_t(e)] == 0) continue;
     bool changed = false;
+    std::uint32_t pore[kNumTissueTypes] = {};
     for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
          ++i) {
       const std::uint32_t s = sites_[i];
       const std::uint8_t c = cell_[s];
       const auto t = std::uint8_t(matrix_of(Cell(c)));
       if (tissue_[s] != t) tissue_[s] = t, changed = true;
+      if (labels_[s] == std::uint8_t(Label::kPore)) ++pore[t];
       if (c == 0) continue;  // empty sites have age 0 and mark 0
       if (age_[s] < 255) ++age_[s];
       mark_[s] = 0;
     }
     tissue_changed_[std::size_t(e)] = changed;
+    std::copy(pore, pore + kNumTissueTypes, &elem_pore_tissue_[std::size_t(e) * kNumTissueTypes]);
   }
 }
 
@@ -776,30 +797,14 @@ std::array<std::size_t, kNumCellTypes> RegenerationModel::cell_counts() const {
 }
 
 Metrics RegenerationModel::metrics() const {
-  // Elements without cells hold granulation tissue only (their last change was an end-of-day
-  // update or a restore), so only occupied elements are scanned.
+  // From the per-element counts (cells of each type, kPore sites of each tissue), kept up to date by
+  // every change, so no site is read.
   Metrics m;
   std::array<std::size_t, kNumTissueTypes> pore_tissue{};
-  const std::int64_t ne = std::int64_t(element_sites_.size());
-#pragma omp parallel
-  {
-    std::array<std::size_t, kNumCellTypes> cells{};
-    std::array<std::size_t, kNumTissueTypes> tis{};
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t e = 0; e < ne; ++e) {
-      if (elem_cells_[std::size_t(e)] == 0) continue;
-      for (std::uint32_t i = element_sites_[std::size_t(e)].begin; i < element_sites_[std::size_t(e)].end;
-           ++i) {
-        const std::uint32_t s = sites_[i];
-        ++cells[cell_[s]];
-        if (labels_[s] == std::uint8_t(Label::kPore)) ++tis[tissue_[s]];
-      }
-    }
-#pragma omp critical
-    {
-      for (int t = 0; t < kNumCellTypes; ++t) m.cell_counts[t] += cells[t];
-      for (int t = 0; t < kNumTissueTypes; ++t) pore_tissue[t] += tis[t];
-    }
+  const std::size_t ne = element_sites_.size();
+  for (std::size_t e = 0; e < ne; ++e) {
+    for (int t = 1; t < kNumCellTypes; ++t) m.cell_counts[std::size_t(t)] += elem_type_cells_[e * kNumCellTypes + std::size_t(t)];
+    for (int t = 0; t < kNumTissueTypes; ++t) pore_tissue[std::size_t(t)] += elem_pore_tissue_[e * kNumTissueTypes + std::size_t(t)];
   }
   m.cell_counts[0] = 0;  // empty sites are not cells
   m.pore_sites = pore_sites_;

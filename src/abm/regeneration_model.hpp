@@ -163,6 +163,7 @@ class RegenerationModel {
   bool neighbourhood_full(std::uint32_t element) const;
   bool dies(Cell type, Phenotype p) const;
   void recount_elements();
+  void recount_pore_tissue(std::size_t element);
   void end_of_day();
   double activity(int day) const;
   std::size_t events(double rate, std::size_t count, core::Rng& rng) const;
@@ -192,6 +193,9 @@ class RegenerationModel {
   /// Per element, kNumCellTypes counts (type fastest, index 0 unused): cells of each type now (atomic
   /// updates). They let the daily phases skip elements in which a rule has nothing to act on.
   std::vector<std::uint32_t> elem_type_cells_;
+  /// Per element, kNumTissueTypes counts: its kPore sites holding each tissue as of the last material
+  /// update (kept by end_of_day, place_cell and restore_state; metrics() sums them).
+  std::vector<std::uint32_t> elem_pore_tissue_;
   std::size_t pore_sites_ = 0;
   std::vector<std::uint32_t> sites_;      ///< cell-space site indices grouped by element
   std::vector<std::uint8_t> phenotype_;   ///< per element, this day's Phenotype (255: no stimulus)
