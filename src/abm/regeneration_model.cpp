@@ -525,17 +525,17 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
   const std::uint8_t ph = phenotype_[e];
   if (ph == kNoStimulus || elem_cells_[e] == 0) return;
   const auto p = Phenotype(ph);
-  // Nothing to act on (no MSC to differentiate or die, no cell of a type that dies here): the
-  // element's draws would change nothing.
+  // The types drawn from here: MSCs (to differentiate) and the types that die. An element with no
+  // cell of them is skipped: its draws would change nothing. Only they are listed.
+  std::uint32_t dying = 0;
+  if (options_.enable_apoptosis)
+    for (int t = 1; t < kNumCellTypes; ++t)
+      if (dies(Cell(t), p)) dying |= 1u << t;
+  const std::uint32_t wanted = dying | (1u << std::uint8_t(Cell::kMsc));
   bool acts = false;
-  for (int t = 1; t < kNumCellTypes && !acts; ++t)
-    acts = cells_of(e, Cell(t)) > 0 && (Cell(t) == Cell::kMsc || (options_.enable_apoptosis && dies(Cell(t), p)));
+  for (int t = 1; t < kNumCellTypes && !acts; ++t) acts = ((wanted >> t) & 1u) && cells_of(e, Cell(t)) > 0;
   if (!acts) return;
   core::Rng rng(options_.seed, stream_id(day, kPhaseDifferentiation, e));
-  // Only the MSCs and the types that die here are listed (the others are never drawn from).
-  std::uint32_t wanted = 1u << std::uint8_t(Cell::kMsc);
-  for (int t = 2; t < kNumCellTypes; ++t)
-    if (options_.enable_apoptosis && dies(Cell(t), p)) wanted |= 1u << t;
   for (auto& v : sc.by_type) v.clear();
   for (std::uint32_t i = element_sites_[e].begin; i < element_sites_[e].end; ++i) {
     const std::uint32_t s = sites_[i];
@@ -577,7 +577,7 @@ void RegenerationModel::differentiate_and_die(std::uint32_t e, int day, Scratch&
       default: rate = options_.osteoblast_apoptosis; break;
     }
     auto& v = sc.by_type[std::size_t(t)];
-    if (!dies(c, p) || v.empty()) continue;
+    if (!((dying >> t) & 1u) || v.empty()) continue;
     const std::size_t n = std::min(events(rate, v.size(), rng), v.size());
     choose_front(v, n, rng);
     for (std::size_t i = 0; i < n; ++i) {

@@ -14,9 +14,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <string>
 #include <exception>
 #include <functional>
+#include <string>
 #include <thread>
 
 #include <omp.h>
@@ -205,6 +205,10 @@ struct PoroelasticStepper::Impl {
   double a_row(std::size_t i, const double* pv, double dt) const;  // (A p)_i
   void expand(const std::vector<double>& x, std::vector<double>& ufull) const;
   void restrict_add(const std::vector<double>& ufull, std::vector<double>& y) const;
+  double reduced_sum(std::size_t r, const double* ufull) const;  // sum of full dof values tied to reduced dof r
+  bool second_core_free() const;
+  std::vector<double> schur_weights(const std::vector<double>& lam_e, double scale) const;
+  std::vector<Eigen::Triplet<double, int>> a_triplets(double dt, const std::vector<double>& diagonal_term) const;
   double a_diag(std::size_t i, double dt) const;
   void factor_direct(double dt);
   void build_preconditioner(double dt);
@@ -367,11 +371,19 @@ void PoroelasticStepper::Impl::expand(const std::vector<double>& x, std::vector<
 
 void PoroelasticStepper::Impl::restrict_add(const std::vector<double>& ufull, std::vector<double>& y) const {
 #pragma omp parallel for schedule(static)
-  for (Index r = 0; r < Index(nu); ++r) {
-    double s = 0.0;
-    for (Index q = red_ptr[std::size_t(r)]; q < red_ptr[std::size_t(r) + 1]; ++q) s += ufull[std::size_t(red_list[std::size_t(q)])];
-    y[std::size_t(r)] += s;
-  }
+  for (Index r = 0; r < Index(nu); ++r) y[std::size_t(r)] += reduced_sum(std::size_t(r), ufull.data());
+}
+
+double PoroelasticStepper::Impl::reduced_sum(std::size_t r, const double* ufull) const {
+  double s = 0.0;
+  for (Index q = red_ptr[r]; q < red_ptr[r + 1]; ++q) s += ufull[std::size_t(red_list[std::size_t(q)])];
+  return s;
+}
+
+// With a second core idle (more than one OpenMP thread, not inside a parallel region, where a study's
+// other candidates hold the cores), independent preconditioner work may take it.
+bool PoroelasticStepper::Impl::second_core_free() const {
+  return opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel();
 }
 
 void PoroelasticStepper::Impl::gtu(const std::vector<double>& ufull, std::vector<double>& out) const {
@@ -438,11 +450,7 @@ void PoroelasticStepper::Impl::apply(const std::vector<double>& x, std::vector<d
       }
     }
 #pragma omp for schedule(static) nowait
-    for (Index r = 0; r < Index(nu); ++r) {
-      double s = 0.0;
-      for (Index q = red_ptr[std::size_t(r)]; q < red_ptr[std::size_t(r) + 1]; ++q) s += yfull[std::size_t(red_list[std::size_t(q)])];
-      y[std::size_t(r)] = 0.0 + s;
-    }
+    for (Index r = 0; r < Index(nu); ++r) y[std::size_t(r)] = 0.0 + reduced_sum(std::size_t(r), yfull.data());
     const double* pv = x.data() + nu;
 #pragma omp for schedule(static)
     for (Index i = 0; i < Index(np); ++i)
@@ -527,8 +535,8 @@ void PoroelasticStepper::Impl::build_preconditioner(double dt) {
   };
   // The two blocks are independent: with a second core the pressure block's assembly and factor
   // (sequential) are made on a thread of their own while the multigrid hierarchy is built. Same
-  // numbers either way; not inside a parallel region (see precondition()).
-  if (build_multigrid && np > 0 && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel()) {
+  // numbers either way.
+  if (build_multigrid && np > 0 && second_core_free()) {
     std::exception_ptr failed;
     std::thread side([&] {
       try {
@@ -567,31 +575,20 @@ void PoroelasticStepper::Impl::build_pressure_block(double dt) {
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
   if (sparse && np > 0) {
     // G^T diag(K')^-1 G with K' the preconditioner's displacement block (stiffened moduli), scaled.
-    const std::vector<double> kd = stiffness_diagonal(lam_pc);
-    std::vector<double> w(nu);
-    for (std::size_t r = 0; r < nu; ++r) w[r] = (kd[r] > 0.0 ? 1.0 / kd[r] : 0.0) * opt.schur_scale;
-    m = sparse_schur_matrix(w, dt);
+    m = sparse_schur_matrix(schur_weights(lam_pc, opt.schur_scale), dt);
   } else {
     if (schur == PoroSchurApproximation::kJacobiDiagonal && np > 0) {
       // The diagonal of G^T diag(K')^-1 G.
-      const std::vector<double> kd = stiffness_diagonal(lam_pc);
+      const std::vector<double> w = schur_weights(lam_pc, 1.0);
       const Eigen::SparseMatrix<double> gm = coupling_matrix();
       for (Index i = 0; i < gm.outerSize(); ++i) {
         double sum = 0.0;
         for (Eigen::SparseMatrix<double>::InnerIterator it(gm, i); it; ++it)
-          sum += it.value() * it.value() * (kd[std::size_t(it.row())] > 0.0 ? 1.0 / kd[std::size_t(it.row())] : 0.0);
+          sum += it.value() * it.value() * w[std::size_t(it.row())];
         d_schur[std::size_t(i)] = sum;
       }
     }
-    std::vector<Eigen::Triplet<double, int>> trip;
-    trip.reserve(np * 4);
-    for (std::size_t i = 0; i < np; ++i) {
-      trip.emplace_back(int(i), int(i), a_diag(i, dt) + d_schur[i]);
-      for (int f = 0; f < 6; ++f) {
-        const Index j = nb[i][f];
-        if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
-      }
-    }
+    const auto trip = a_triplets(dt, d_schur);
     m.setFromTriplets(trip.begin(), trip.end());
   }
   m.makeCompressed();
@@ -645,6 +642,30 @@ std::vector<double> PoroelasticStepper::Impl::stiffness_diagonal(const std::vect
   std::vector<double> d(nu, 0.0);
   restrict_add(dfull, d);
   return d;
+}
+
+/// The lower triangle of A = S + dt H with `diagonal_term` added to its diagonal, as triplets.
+std::vector<Eigen::Triplet<double, int>> PoroelasticStepper::Impl::a_triplets(double dt,
+                                                                        const std::vector<double>& diagonal_term) const {
+  std::vector<Eigen::Triplet<double, int>> trip;
+  trip.reserve(np * 4);
+  for (std::size_t i = 0; i < np; ++i) {
+    trip.emplace_back(int(i), int(i), a_diag(i, dt) + diagonal_term[i]);
+    for (int f = 0; f < 6; ++f) {
+      const Index j = nb[i][f];
+      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
+    }
+  }
+  return trip;
+}
+
+/// scale / K_rr for the displacement stiffness diagonal K with per-element lambda `lam_e` (0 where K_rr
+/// is 0): the weights of the Schur term G^T diag(w) G.
+std::vector<double> PoroelasticStepper::Impl::schur_weights(const std::vector<double>& lam_e, double scale) const {
+  const std::vector<double> kd = stiffness_diagonal(lam_e);
+  std::vector<double> w(nu);
+  for (std::size_t r = 0; r < nu; ++r) w[r] = (kd[r] > 0.0 ? 1.0 / kd[r] : 0.0) * scale;
+  return w;
 }
 
 /// The coupling matrix G (reduced displacement dofs x pressure dofs), G_{r,i} = alpha h^2 int div N_r.
@@ -765,14 +786,7 @@ Eigen::SparseMatrix<double> PoroelasticStepper::Impl::sparse_schur_reference(con
   const Eigen::Map<const Eigen::VectorXd> wv(w.data(), Index(w.size()));
   const Eigen::SparseMatrix<double> dg = wv.asDiagonal() * gm;
   const Eigen::SparseMatrix<double> gtg(gm.transpose() * dg);
-  std::vector<Eigen::Triplet<double, int>> trip;
-  for (std::size_t i = 0; i < np; ++i) {
-    trip.emplace_back(int(i), int(i), a_diag(i, dt) + 0.0);
-    for (int f = 0; f < 6; ++f) {
-      const Index j = nb[i][f];
-      if (j >= 0 && std::size_t(j) < i) trip.emplace_back(int(i), int(j), -dt * t_flow[i][f]);
-    }
-  }
+  const auto trip = a_triplets(dt, std::vector<double>(np, 0.0));
   Eigen::SparseMatrix<double> m(static_cast<int>(np), static_cast<int>(np));
   m.setFromTriplets(trip.begin(), trip.end());
   m += Eigen::SparseMatrix<double>(gtg.triangularView<Eigen::Lower>());
@@ -782,9 +796,7 @@ Eigen::SparseMatrix<double> PoroelasticStepper::Impl::sparse_schur_reference(con
 
 PoroelasticStepper::LowerTriangle PoroelasticStepper::sparse_schur_matrix(double dt, bool general_product) const {
   const Impl& m = *impl_;
-  const std::vector<double> kd = m.stiffness_diagonal(m.lam);
-  std::vector<double> w(m.nu);
-  for (std::size_t r = 0; r < m.nu; ++r) w[r] = (kd[r] > 0.0 ? 1.0 / kd[r] : 0.0) * m.opt.schur_scale;
+  const std::vector<double> w = m.schur_weights(m.lam, m.opt.schur_scale);
   const Eigen::SparseMatrix<double> a = general_product ? m.sparse_schur_reference(w, dt) : m.sparse_schur_matrix(w, dt);
   LowerTriangle out;
   out.outer.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
@@ -807,9 +819,8 @@ void PoroelasticStepper::Impl::precondition(const std::vector<double>& r, std::v
   // The two blocks are independent. The pressure factor's triangular solves are sequential and the
   // multigrid cycle's coarse levels run on one thread, so with a second core the pressure block runs
   // on its own thread while the cycle is on those levels (same numbers either way; beside the whole
-  // cycle it would slow the two-thread fine level by a quarter). Not inside a parallel region: there
-  // (a study evaluating candidates side by side) the other candidates hold the cores.
-  const bool beside = np > 0 && P.mg && opt.overlap_pressure_solve && omp_get_max_threads() > 1 && !omp_in_parallel();
+  // cycle it would slow the two-thread fine level by a quarter).
+  const bool beside = np > 0 && P.mg && second_core_free();
   if (P.mg) {
     expand(r, work_u);  // r's pressure tail is ignored (expand reads the first nu entries only)
     if (beside)
