@@ -6,10 +6,14 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 #include <thread>
 #include <tuple>
 #include <utility>
@@ -30,6 +34,10 @@ int resolve_threads(int threads) { return threads > 0 ? threads : std::max(1, om
 
 // Threads for a loop over n entries: small loops run serially (a parallel region costs more than it saves).
 int threads_for(std::size_t n, int nt) { return n < 50000 ? 1 : nt; }
+
+// Coarse levels from this size share the cores with the cycle's products when no side work runs
+// (ElasticSolver::Impl::product_threads).
+constexpr std::size_t kSharedCoarseDofs = 10000;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -139,12 +147,12 @@ struct Level {
   std::vector<std::uint32_t> base;              // level 0: node of local node 0, per element
   std::vector<std::uint32_t> enodes;            // coarse: nodes per element, by corner (hex8 order)
   std::vector<std::uint32_t> eptr;              // coarse: element p's nodes are enodes[eptr[p], eptr[p+1])
-  std::vector<std::size_t> kptr;                // coarse: element p's packed matrix starts at ke[kptr[p]]
+  std::vector<std::size_t> kptr;                // coarse: element p's packed matrix starts at ke[kptr[p]] (shared)
   std::vector<std::uint8_t> cls;                // per node: stiffness class (1 = stiff)
   std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
   std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
-  std::vector<float> ke;                        // coarse: packed upper triangle per element (float)
+  std::vector<float> ke;                        // coarse: packed upper triangles (float), each distinct one once
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
@@ -409,10 +417,11 @@ FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_
   }
 }
 
-// y = A x on the free dofs of level L (x must be 0 on non-free dofs); y = 0 elsewhere when mask (else
-// y holds the unconstrained product there, for callers that scale by D^-1, which is 0 there).
-void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true) {
-  nt = threads_for(L.ndof, nt);
+// y = A x on the free dofs of level L (x must be 0 on non-free dofs) on exactly nt threads; y = 0
+// elsewhere when mask (else y holds the unconstrained product there, for callers that scale by D^-1,
+// which is 0 there). The same bits for any nt: layers of one parity run concurrently, the two parities
+// one after the other, so every entry sums its elements in one order.
+void level_apply_on(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true) {
   y.resize(L.ndof);
   const std::ptrdiff_t n = std::ptrdiff_t(L.ndof);
   const std::array<std::size_t, 4> off = {0, 3 * L.nx1, 3 * L.nx1 * L.ny1, 3 * L.nx1 * (L.ny1 + 1)};
@@ -439,6 +448,11 @@ void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true)
         if (!L.free[i]) y[i] = 0.0;
     }
   }
+}
+
+// level_apply_on with the thread count a level of this size gets (one below 50 000 dofs).
+void level_apply(const Level& L, const Vec& x, Vec& y, int nt, bool mask = true) {
+  level_apply_on(L, x, y, threads_for(L.ndof, nt), mask);
 }
 
 // Element matrix of level-0 element p, with rows/columns of non-free dofs zeroed.
@@ -514,6 +528,31 @@ void build_csr(const std::vector<std::tuple<std::uint32_t, std::uint32_t, float>
     std::sort(entry.begin() + ptr[r], entry.begin() + ptr[r + 1]);
     for (std::uint32_t q = ptr[r]; q < ptr[r + 1]; ++q) col[q] = entry[q].first, w[q] = entry[q].second;
   }
+}
+
+// Stores each distinct coarse matrix once; elements with a bitwise identical one share it through kptr.
+// Coarse cells of a uniform region (the bone segments, the plate, empty marrow) have the same children,
+// properties and summation order, so their Galerkin matrices are equal to the bit: on the defect model at
+// 1 mm, 59-67 % of level 1's matrix bytes are such repeats. The kernel then streams fewer bytes and
+// computes the same products. The first occurrence (in element order) keeps its place.
+void share_identical_matrices(Level& C) {
+  const std::size_t nv = C.elems.size();
+  std::vector<float> kept;
+  kept.reserve(C.ke.size());
+  std::unordered_map<std::string_view, std::size_t> first;  // matrix bytes -> offset in kept
+  first.reserve(nv);
+  std::vector<std::size_t> offset(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const std::size_t m = packed_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
+    const std::string_view bytes(reinterpret_cast<const char*>(&C.ke[C.kptr[v]]), m * sizeof(float));
+    const auto [it, inserted] = first.try_emplace(bytes, kept.size());
+    if (inserted) kept.insert(kept.end(), C.ke.begin() + std::ptrdiff_t(C.kptr[v]), C.ke.begin() + std::ptrdiff_t(C.kptr[v] + m));
+    offset[v] = it->second;
+  }
+  first.clear();  // its keys view C.ke
+  C.ke = std::move(kept);
+  C.ke.shrink_to_fit();
+  C.kptr = std::move(offset);
 }
 
 // Galerkin coarse level from fine level F; fills F's prolongation arrays.
@@ -699,6 +738,7 @@ Level coarsen(Level& F, int nt) {
     for (int j = 0; j < m; ++j)
       for (int r = 0; r <= j; ++r) e[packed_index(r, j)] = float(0.5 * (kc(r, j) + kc(j, r)));
   }
+  share_identical_matrices(C);
   build_diagonal(C, nt, true);
   return C;
 }
@@ -923,8 +963,19 @@ struct ElasticSolver::Impl {
   std::unique_ptr<Cholmod> blk;
   std::size_t blk_bytes = 0, blk_level = 0;
   mutable Eigen::VectorXd blk_r, blk_x;
-  // precondition(): work handed in to run beside the cycle's single-threaded coarse levels (null: none).
+  // precondition(): work handed in to run beside the cycle's single-threaded coarse levels (null: none),
+  // and whether it is running now.
   mutable const std::function<void()>* beside = nullptr;
+  mutable std::atomic<bool> beside_running{false};
+
+  // Threads of the cycle's products on level L. A level below 50 000 dofs runs on one thread while the
+  // work beside the coarse levels has the second core, and on all threads once that work is done (or when
+  // there is none) if it has at least kSharedCoarseDofs: its products are long enough to pay for the
+  // fork. The products' bits do not depend on the count.
+  int product_threads(const Level& L) const {
+    if (threads_for(L.ndof, nt) > 1) return nt;
+    return L.ndof >= kSharedCoarseDofs && !beside_running.load(std::memory_order_acquire) ? nt : 1;
+  }
 
   void build(const ElasticProblem& pb) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -1144,7 +1195,7 @@ struct ElasticSolver::Impl {
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::ptrdiff_t i = 0; i < n; ++i) L.d[i] = (L.inv_diag[i] * L.b[i]) / theta, L.x[i] = L.d[i];
     } else {
-      level_apply(L, L.x, L.t, nt, false);
+      level_apply_on(L, L.x, L.t, product_threads(L), false);
 #pragma omp parallel for schedule(static) num_threads(nt)
       for (std::ptrdiff_t i = 0; i < n; ++i) {
         L.d[i] = (L.inv_diag[i] * (L.b[i] - L.t[i])) / theta;
@@ -1152,7 +1203,7 @@ struct ElasticSolver::Impl {
       }
     }
     for (int k = 2; k <= opt.smoother_degree; ++k) {
-      level_apply(L, L.x, L.t, nt, false);
+      level_apply_on(L, L.x, L.t, product_threads(L), false);
       const double rho_new = 1.0 / (2.0 * sigma - rho);
       const double c1 = rho_new * rho, c2 = 2.0 * rho_new / delta;
 #pragma omp parallel for schedule(static) num_threads(nt)
@@ -1176,14 +1227,18 @@ struct ElasticSolver::Impl {
     }
     chebyshev(l, true);
     if (blk && l == blk_level) stiff_block_correct();
-    level_apply(L, L.x, L.t, nt);
+    level_apply_on(L, L.x, L.t, product_threads(L));
     axpby(1.0, L.b, -1.0, L.t, nt);  // t = b - A x
     const Level& C = levels[l + 1];
     restrict_to(L, C, L.t, C.b, nt);
     // Below this level the cycle runs on one thread: a second core takes the work handed in meanwhile.
     std::thread side;
     if (beside && threads_for(L.ndof, this->nt) > 1 && threads_for(C.ndof, this->nt) == 1) {
-      side = std::thread(*beside);
+      beside_running.store(true, std::memory_order_release);
+      side = std::thread([this, work = beside] {
+        (*work)();
+        beside_running.store(false, std::memory_order_release);
+      });
       beside = nullptr;
     }
     vcycle(l + 1);
@@ -1191,7 +1246,7 @@ struct ElasticSolver::Impl {
       // Second coarse cycle on the remaining coarse residual: x_c += V(b_c - A_c x_c).
       const int ntc = threads_for(C.ndof, nt);
       C.xs = C.x, C.bs = C.b;
-      level_apply(C, C.x, C.t, ntc);
+      level_apply_on(C, C.x, C.t, product_threads(C));
       axpby(1.0, C.bs, -1.0, C.t, ntc);
       std::swap(C.b, C.t);
       vcycle(l + 1);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -238,6 +239,29 @@ TEST(Multigrid, WorkBesideTheCoarseLevelsRunsOnceAndChangesNothing) {
     EXPECT_EQ(runs, 1);
     EXPECT_EQ(where != std::this_thread::get_id(), threads == 2) << threads << " threads";
     EXPECT_EQ(plain, beside);
+  }
+}
+
+// A first coarse level of 10 000 to 50 000 dofs runs its products on one thread while work runs beside
+// it and on two once that work is done or when there is none: the cycle's output is the same to the bit
+// whichever way, and at one thread.
+TEST(Multigrid, CoarseProductsGiveTheSameBitsOnOneOrTwoThreads) {
+  const ElasticProblem p = testing::checker(40, 100.0f, 1.0f);
+  std::vector<double> reference;
+  for (const int threads : {1, 2}) {
+    SolverOptions o;
+    o.threads = threads;
+    const ElasticSolver s(p, o);
+    ASSERT_GE(s.levels(), 3);
+    const std::vector<double> in = random_free(s, 11);
+    std::vector<double> plain, beside_slow, beside_fast;
+    s.apply_preconditioner(in, plain);
+    s.apply_preconditioner(in, beside_slow, [] { std::this_thread::sleep_for(std::chrono::milliseconds(40)); });
+    s.apply_preconditioner(in, beside_fast, [] {});
+    if (reference.empty()) reference = plain;
+    EXPECT_EQ(plain, reference) << threads << " threads";
+    EXPECT_EQ(beside_slow, reference) << threads << " threads";
+    EXPECT_EQ(beside_fast, reference) << threads << " threads";
   }
 }
 
