@@ -131,7 +131,7 @@ const ChildTables& child_tables() {
 // stiffness class (cls), so parts separated by a thin void (a plate beside a bone) are not glued
 // together by the coarse space, and neither are the stiffest bodies and the tissue on them. Each coarse
 // element (a coarse cell and the copies its children interpolate from, 8 or up to kMaxNodes, by corner)
-// stores its Galerkin matrix as a packed single-precision upper triangle. Vectors have 3 entries per
+// stores its Galerkin matrix whole, in single precision, by columns. Vectors have 3 entries per
 // node and are 0 on non-free dofs.
 constexpr int kMaxNodes = 16;  // nodes of a coarse element: two stiffness classes per corner at most
 // An element matrix of any level, on the stack (3 x up to kMaxNodes square).
@@ -147,12 +147,12 @@ struct Level {
   std::vector<std::uint32_t> base;              // level 0: node of local node 0, per element
   std::vector<std::uint32_t> enodes;            // coarse: nodes per element, by corner (hex8 order)
   std::vector<std::uint32_t> eptr;              // coarse: element p's nodes are enodes[eptr[p], eptr[p+1])
-  std::vector<std::size_t> kptr;                // coarse: element p's packed matrix starts at ke[kptr[p]] (shared)
+  std::vector<std::size_t> kptr;                // coarse: element p's matrix starts at ke[kptr[p]] (shared)
   std::vector<std::uint8_t> cls;                // per node: stiffness class (1 = stiff)
   std::vector<std::size_t> slab;                // element offsets per cell layer k (nz + 1)
   bool matrix_free = false;
   std::vector<double> hlam, hmu;                // level 0: h*lambda, h*mu per element
-  std::vector<float> ke;                        // coarse: packed upper triangles (float), each distinct one once
+  std::vector<float> ke;                        // coarse: element matrices by columns (float), each distinct one once
   std::vector<std::uint8_t> free;               // per dof
   std::vector<double> inv_diag;                 // per dof (0 on non-free)
   std::size_t free_count = 0;
@@ -370,34 +370,46 @@ FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t*
 }
 
 
-// Coarse element matrices are symmetric and stored packed: the upper triangle by columns, column j
-// (rows 0..j) at offset j (j + 1) / 2, in single precision (coarse levels only precondition). The
-// kernel streams these bytes, so packing and float together cut its traffic to a quarter.
-constexpr std::size_t packed_index(int row, int col) { return std::size_t(col) * std::size_t(col + 1) / 2 + std::size_t(row); }
+// Coarse element matrices are stored whole, by columns (entry (row, col) at col * m + row), in single
+// precision (coarse levels only precondition). The product then runs down whole columns, vectorised
+// over the rows; the packed upper triangle it replaced streamed half the bytes but compiled to scalar
+// and shuffle code that took twice the time (the products are bound by instructions, not bytes: sharing
+// identical matrices cut level 1's bytes by 60 % for 3 % of the replay time).
+constexpr std::size_t dense_index(int row, int col, int m) { return std::size_t(col) * std::size_t(m) + std::size_t(row); }
 
-constexpr std::size_t packed_size(int m) { return std::size_t(m) * std::size_t(m + 1) / 2; }
+constexpr std::size_t dense_size(int m) { return std::size_t(m) * std::size_t(m); }
 
-// t = K xe for one packed symmetric m x m matrix k (M = m when known at compile time, else 0).
-template <int M>
-inline __attribute__((always_inline)) void packed_product(const float* k, int m, const float* xe, float* t) {
-  if constexpr (M > 0) m = M;
+// t = K xe for one m x m matrix k: t += K(:, j) x_j for j ascending, so each t_r is one chain of
+// fused multiply-adds in column order, whatever the vector width.
+inline __attribute__((always_inline)) void dense_product(const float* k, int m, const float* xe, float* t) {
   for (int r = 0; r < m; ++r) t[r] = 0.0f;
-  // Column j serves twice: t[0..j) += K(0..j, j) x_j (upper part) and t_j += K(0..j, j) . x[0..j)
-  // (its transpose, the lower part).
-#pragma GCC unroll 24
   for (int j = 0; j < m; ++j) {
-    const float* col = k + packed_index(0, j);
+    const float* col = k + dense_index(0, j, m);
     const float v = xe[j];
-    float s = 0.0f;
-    for (int r = 0; r < j; ++r) {
-      t[r] += col[r] * v;
-      s += col[r] * xe[r];
-    }
-    t[j] += col[j] * v + s;
+#pragma GCC ivdep
+    for (int r = 0; r < m; ++r) t[r] += col[r] * v;
   }
 }
 
-// y += sum_e K_e x_e for positions [p0, p1); element p: nodes en[ep[p], ep[p+1]), packed matrix at ke + kp[p].
+// The same for a 24 x 24 matrix (an eight-node element), the column in three vectors of eight.
+using Floats8 = float __attribute__((vector_size(32)));
+inline __attribute__((always_inline)) void dense_product24(const float* k, const float* xe, float* t) {
+  Floats8 t0 = {}, t1 = {}, t2 = {};
+#pragma GCC unroll 24
+  for (int j = 0; j < 24; ++j) {
+    Floats8 c0, c1, c2;
+    std::memcpy(&c0, k + 24 * j, sizeof c0);
+    std::memcpy(&c1, k + 24 * j + 8, sizeof c1);
+    std::memcpy(&c2, k + 24 * j + 16, sizeof c2);
+    const float v = xe[j];
+    t0 += c0 * v, t1 += c1 * v, t2 += c2 * v;
+  }
+  std::memcpy(t, &t0, sizeof t0);
+  std::memcpy(t + 8, &t1, sizeof t1);
+  std::memcpy(t + 16, &t2, sizeof t2);
+}
+
+// y += sum_e K_e x_e for positions [p0, p1); element p: nodes en[ep[p], ep[p+1]), matrix at ke + kp[p].
 // Eight-node elements (almost all) take the fully unrolled 24 x 24 path.
 FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_t* ep, const std::uint32_t* en,
                               const std::size_t* kp, const float* ke, const double* x, double* y) {
@@ -409,9 +421,9 @@ FGS_CLONES void coarse_kernel(std::size_t p0, std::size_t p1, const std::uint32_
     for (int a = 0; a < nn; ++a)
       for (int c = 0; c < 3; ++c) xe[3 * a + c] = float(x[3 * std::size_t(nodes[a]) + c]);
     if (nn == 8)
-      packed_product<24>(k, 24, xe, t);
+      dense_product24(k, xe, t);
     else
-      packed_product<0>(k, 3 * nn, xe, t);
+      dense_product(k, 3 * nn, xe, t);
     for (int a = 0; a < nn; ++a)
       for (int c = 0; c < 3; ++c) y[3 * std::size_t(nodes[a]) + c] += double(t[3 * a + c]);
   }
@@ -476,7 +488,7 @@ ElementMatrix element_matrix(const Level& L, std::size_t p) {
   ElementMatrix k(m, m);
   const float* e = &L.ke[L.kptr[p]];
   for (int c = 0; c < m; ++c)
-    for (int r = 0; r <= c; ++r) k(r, c) = k(c, r) = double(e[packed_index(r, c)]);
+    for (int r = 0; r < m; ++r) k(r, c) = double(e[dense_index(r, c, m)]);
   return k;
 }
 
@@ -490,7 +502,7 @@ void build_diagonal(Level& L, int nt, bool set_free) {
       for (int c = 0; c < 3; ++c) {
         const int l = 3 * a + c;
         const double v = L.matrix_free ? L.hlam[p] * kl(l, l) + L.hmu[p] * km(l, l)
-                                       : L.ke[L.kptr[p] + packed_index(l, l)];
+                                       : L.ke[L.kptr[p] + dense_index(l, l, 3 * nn)];
         diag[3 * std::size_t(nodes[a]) + std::size_t(c)] += v;
       }
   });
@@ -543,7 +555,7 @@ void share_identical_matrices(Level& C) {
   first.reserve(nv);
   std::vector<std::size_t> offset(nv);
   for (std::size_t v = 0; v < nv; ++v) {
-    const std::size_t m = packed_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
+    const std::size_t m = dense_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
     const std::string_view bytes(reinterpret_cast<const char*>(&C.ke[C.kptr[v]]), m * sizeof(float));
     const auto [it, inserted] = first.try_emplace(bytes, kept.size());
     if (inserted) kept.insert(kept.end(), C.ke.begin() + std::ptrdiff_t(C.kptr[v]), C.ke.begin() + std::ptrdiff_t(C.kptr[v] + m));
@@ -690,7 +702,7 @@ Level coarsen(Level& F, int nt) {
   // in hex8 order under an eight-node coarse element) uses the trilinear tables; any other builds G from
   // its nodes' prolongation rows.
   C.kptr.assign(nv + 1, 0);
-  for (std::size_t v = 0; v < nv; ++v) C.kptr[v + 1] = C.kptr[v] + packed_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
+  for (std::size_t v = 0; v < nv; ++v) C.kptr[v + 1] = C.kptr[v] + dense_size(3 * int(C.eptr[v + 1] - C.eptr[v]));
   C.ke.assign(C.kptr[nv], 0.0f);
   const auto& tab = child_tables();
 #pragma omp parallel for schedule(dynamic, 16) num_threads(nt)
@@ -736,7 +748,7 @@ Level coarsen(Level& F, int nt) {
     }
     float* e = &C.ke[C.kptr[std::size_t(v)]];
     for (int j = 0; j < m; ++j)
-      for (int r = 0; r <= j; ++r) e[packed_index(r, j)] = float(0.5 * (kc(r, j) + kc(j, r)));
+      for (int r = 0; r < m; ++r) e[dense_index(r, j, m)] = float(0.5 * (kc(r, j) + kc(j, r)));
   }
   share_identical_matrices(C);
   build_diagonal(C, nt, true);

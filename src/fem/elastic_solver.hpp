@@ -15,9 +15,9 @@
 /// coarse element (a coarse cell and the copies its fine elements interpolate from: eight in hex8 order,
 /// up to sixteen where both classes meet; a fine element always lies inside one coarse cell).
 /// Chebyshev(Jacobi) smoothing, symmetric W- or V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
-/// The coarse matrices are stored as packed single-precision upper triangles, each distinct one once
-/// (elements of a uniform region share theirs), and applied in single precision (they only precondition;
-/// a quarter of the bytes streamed); the fine level and PCG stay double. Levels below 50 000 dofs run on
+/// The coarse matrices are stored whole in single precision, by columns, each distinct one once (elements
+/// of a uniform region share theirs), and applied in single precision (they only precondition); the fine
+/// level and PCG stay double. Levels below 50 000 dofs run on
 /// one thread while work handed to apply_preconditioner runs beside them, and their products on all
 /// threads otherwise.
 /// On one level (the fine one by default) an optional stiff-body block (the dofs around the stiffest
