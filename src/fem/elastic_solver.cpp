@@ -372,9 +372,10 @@ FGS_CLONES void fine_kernel(std::size_t p0, std::size_t p1, const std::uint32_t*
 
 // Coarse element matrices are stored whole, by columns (entry (row, col) at col * m + row), in single
 // precision (coarse levels only precondition). The product then runs down whole columns, vectorised
-// over the rows; the packed upper triangle it replaced streamed half the bytes but compiled to scalar
-// and shuffle code that took twice the time (the products are bound by instructions, not bytes: sharing
-// identical matrices cut level 1's bytes by 60 % for 3 % of the replay time).
+// over the rows. The packed upper triangle it replaced streamed half the bytes but compiled to scalar
+// and shuffle code: the whole matrices cut the 19-update replay of bench/evaluate/README.md from 26.4
+// to 22.9 s, while sharing identical matrices (60 % fewer bytes on level 1) had cut it by 3 %. The
+// products are bound by instructions, not bytes.
 constexpr std::size_t dense_index(int row, int col, int m) { return std::size_t(col) * std::size_t(m) + std::size_t(row); }
 
 constexpr std::size_t dense_size(int m) { return std::size_t(m) * std::size_t(m); }
