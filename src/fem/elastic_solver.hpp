@@ -17,9 +17,8 @@
 /// Chebyshev(Jacobi) smoothing, symmetric W- or V-cycle, CHOLMOD (simplicial LL^T) on the coarsest level.
 /// The coarse matrices are stored whole in single precision, by columns, each distinct one once (elements
 /// of a uniform region share theirs), and applied in single precision (they only precondition); the fine
-/// level and PCG stay double. Levels below 50 000 dofs run on
-/// one thread while work handed to apply_preconditioner runs beside them, and their products on all
-/// threads otherwise.
+/// level and PCG stay double. Levels below 50 000 dofs run on one thread while work handed to
+/// apply_preconditioner runs beside them, and their products on all threads otherwise.
 /// On one level (the fine one by default) an optional stiff-body block (the dofs around the stiffest
 /// elements, e.g. a steel plate and screws) is solved exactly between the Chebyshev smoother and the
 /// coarse correction, in mirrored order after it, so the cycle stays symmetric positive definite.
