@@ -170,7 +170,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> methods{"bayes_q1", "bayes_q2", "epsilon", "lhs", "random", "nsga2"};
   std::vector<int> budgets{20, 50, 100};
   int seeds = 5, threads = 1;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  for (int i = 1; i < argc; i += 2) {
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "option %s needs a value\n", argv[i]);
+      return 2;
+    }
     const std::string key = argv[i], value = argv[i + 1];
     if (key == "--problems") problems = split(value);
     else if (key == "--methods") methods = split(value);
