@@ -18,6 +18,12 @@
 //   vcycle     V-cycle in the displacement block (default W)
 //   serial     the pressure block's solve after the multigrid cycle, not beside it
 //   tol:T      MINRES tolerance T (default 1e-4)
+//   ic         incomplete Cholesky of the sparse pressure Schur approximation (default: CHOLMOD's factor)
+//   scale:C    Schur scale c in A + c G^T diag(K')^-1 G (default 4)
+//   deg:N      Chebyshev smoother degree of the multigrid block (default 2)
+//   coarse:N   most dofs of the coarsest multigrid level (default: PoroelasticOptions::multigrid)
+//   range:R    Chebyshev smoother range (default: PoroelasticOptions::multigrid)
+//   poisson:P  preconditioner_max_poisson (default 0.45)
 // One JSON object per update and variant, then one per variant with the totals:
 //   {"variant":..,"day":..,"iterations":..,"wall_s":..,"builds":..,"analyses":..,
 //    "max_abs_dS":..,"band_change_points":..}
@@ -75,6 +81,12 @@ Variant parse_variant(const std::string& name) {
     else if (part == "vcycle") v.opt.multigrid.cycle = fem::Cycle::kV;
     else if (part == "serial") v.opt.overlap_pressure_solve = false;
     else if (part.rfind("tol:", 0) == 0) v.opt.relative_tolerance = std::atof(part.c_str() + 4);
+    else if (part == "ic") v.opt.schur = fem::PoroSchurApproximation::kSparseIncomplete;
+    else if (part.rfind("scale:", 0) == 0) v.opt.schur_scale = std::atof(part.c_str() + 6);
+    else if (part.rfind("deg:", 0) == 0) v.opt.multigrid.smoother_degree = std::atoi(part.c_str() + 4);
+    else if (part.rfind("coarse:", 0) == 0) v.opt.multigrid.coarse_max_dofs = std::atoi(part.c_str() + 7);
+    else if (part.rfind("range:", 0) == 0) v.opt.multigrid.smoother_range = std::atof(part.c_str() + 6);
+    else if (part.rfind("poisson:", 0) == 0) v.opt.preconditioner_max_poisson = std::atof(part.c_str() + 8);
     else {
       std::fprintf(stderr, "unknown variant part %s\n", part.c_str());
       std::exit(2);

@@ -101,9 +101,17 @@ struct PoroelasticOptions {
   PoroMechanicsPreconditioner mechanics = PoroMechanicsPreconditioner::kMultigrid;
   /// Hierarchy and cycle of the kMultigrid displacement block (its tolerance and iteration limit are
   /// unused). Default W-cycle: on the day-6 defect model 83 iterations against 103 (V) at 1e-4, 14 % less wall.
+  /// The coarsest level is solved exactly up to 10 000 dofs (one level fewer on the 1 mm defect model than
+  /// the elastic default's 3 000) and the Chebyshev smoother aims at [lmax/10, 1.1 lmax] (elastic default
+  /// 20): with the stronger coarse correction the smoother need only damp the top of the spectrum. On the
+  /// 19 recorded updates of a 60-day run (bench_poro_updates --replay, variant coarse:10000+range:10):
+  /// axial Type 2 1005 -> 842 MINRES iterations, 22.5 -> 19.4 s; radial Type 1 908 -> 744, 23.7 -> 19.7 s
+  /// (bench/evaluate/README.md).
   SolverOptions multigrid = [] {
     SolverOptions o;
     o.cycle = Cycle::kW;
+    o.coarse_max_dofs = 10000;
+    o.smoother_range = 10.0;
     return o;
   }();
   /// MINRES preconditioner only (iterations, not the solution): 0 uses the drained stiffness in the
