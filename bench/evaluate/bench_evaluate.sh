@@ -53,6 +53,9 @@ timing() { sed -n '/"timing_s"/,/}/p' "$1" | grep "\"$2\"" | sed 's/.*: *\([0-9.
 ingrowth_days() { awk -F, 'NR > 1 { print $1, $3 }' "$1"; }
 
 echo "# evaluate bench: stimulus $stimulus, $threads threads, $(nproc) cores, checkpoints every $every days"
+# Wall times differ between machines of the same core count (2026-12-25: the same builds 1.0-1.4x apart
+# on two 2-core machines), so the processor goes with every result.
+echo "# processor: $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | sort | uniq -c | sed 's/^ *//')"
 echo "# base: $base_exe"
 echo "# new:  $new_exe"
 printf "%-22s %5s %4s %8s %8s %8s %7s %7s %7s %7s %7s %9s %10s %s\n" design days exe wall_s cpu_s case_s day0_s \
