@@ -19,19 +19,7 @@ namespace {
 
 using namespace fgs;
 using fgs::test::tiny_case;
-
-evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
-  evaluate::RegenerationOptions o;
-  o.fidelity.horizon_days = 9;
-  o.fidelity.fe_element_mm = 1.0;
-  o.fidelity.first_fe_update_day = 3;
-  o.fidelity.seed = seed;
-  o.snapshot_days = {0, 9};
-  // The iterative poroelastic solver of full-size runs (its result depends on the warm start, which
-  // the checkpoint test relies on), not the direct one the tiny size would get by default.
-  o.poro.linear_solver = fem::PoroLinearSolver::kMinres;
-  return o;
-}
+using fgs::test::tiny_options;
 
 }  // namespace
 

@@ -2,7 +2,9 @@
 // The tiny coupled case of the evaluate tests: a Ø10 × 6 mm scaffold (uniform 1 mm pores, 2 mm cells)
 // in the project's defect file shrunk to a few millimetres.
 #include "defect/defect_spec.hpp"
+#include "evaluate/regeneration.hpp"
 #include "evaluate/scaffold_case.hpp"
+#include "fem/poroelastic.hpp"
 #include "geometry/design.hpp"
 #include "io/defect_io.hpp"
 
@@ -47,6 +49,21 @@ inline geometry::Design tiny_design() {
 inline const evaluate::ScaffoldCase& tiny_case() {
   static const evaluate::ScaffoldCase c = evaluate::build_case(tiny_design(), tiny_defect());
   return c;
+}
+
+// A 9-day run of the tiny case: 1 mm FE elements, FE updates on days 3, 6 and 9, snapshots on days 0
+// and 9.
+inline evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
+  evaluate::RegenerationOptions o;
+  o.fidelity.horizon_days = 9;
+  o.fidelity.fe_element_mm = 1.0;
+  o.fidelity.first_fe_update_day = 3;
+  o.fidelity.seed = seed;
+  o.snapshot_days = {0, 9};
+  // The iterative poroelastic solver of full-size runs (its result depends on the warm start, which
+  // the checkpoint test relies on), not the direct one the tiny size would get by default.
+  o.poro.linear_solver = fem::PoroLinearSolver::kMinres;
+  return o;
 }
 
 }  // namespace fgs::test
