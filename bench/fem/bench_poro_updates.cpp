@@ -24,6 +24,9 @@
 //   coarse:N   most dofs of the coarsest multigrid level (default: PoroelasticOptions::multigrid)
 //   range:R    Chebyshev smoother range (default: PoroelasticOptions::multigrid)
 //   poisson:P  preconditioner_max_poisson (default 0.45)
+//   bdf2       second-order BDF2 time steps (fem::PoroTimeScheme::kBdf2)
+//   steps:N    N backward-Euler steps over the load ramp instead of the recorded count (the time
+//              discretisation of the stimulus; the loop's default is evaluate::RegenerationOptions::ramp_steps)
 // One JSON object per update and variant, then one per variant with the totals:
 //   {"variant":..,"day":..,"iterations":..,"wall_s":..,"builds":..,"analyses":..,
 //    "max_abs_dS":..,"band_change_points":..}
@@ -63,6 +66,7 @@ struct Variant {
   bool fresh = false;
   fem::PoroelasticReuse reuse;
   fem::PoroelasticOptions opt;
+  int ramp_steps = 0;  ///< 0: as recorded
 };
 
 Variant parse_variant(const std::string& name) {
@@ -87,6 +91,8 @@ Variant parse_variant(const std::string& name) {
     else if (part.rfind("coarse:", 0) == 0) v.opt.multigrid.coarse_max_dofs = std::atoi(part.c_str() + 7);
     else if (part.rfind("range:", 0) == 0) v.opt.multigrid.smoother_range = std::atof(part.c_str() + 6);
     else if (part.rfind("poisson:", 0) == 0) v.opt.preconditioner_max_poisson = std::atof(part.c_str() + 8);
+    else if (part == "bdf2") v.opt.time_scheme = fem::PoroTimeScheme::kBdf2;
+    else if (part.rfind("steps:", 0) == 0) v.ramp_steps = std::atoi(part.c_str() + 6);
     else {
       std::fprintf(stderr, "unknown variant part %s\n", part.c_str());
       std::exit(2);
@@ -155,10 +161,12 @@ int replay(const std::string& dir, const std::vector<Variant>& variants) {
     for (std::size_t i = 0; i < models.size(); ++i) {
       const auto before = seq.stats();
       fem::PoroelasticSolution sol;
+      fem::PoroelasticProblem problem = models[i].problem;
+      if (v.ramp_steps > 0) problem.time_steps = v.ramp_steps;
       if (v.fresh) {
-        sol = fem::solve_poroelastic(models[i].problem, opt, i > 0 ? &last : nullptr);
+        sol = fem::solve_poroelastic(problem, opt, i > 0 ? &last : nullptr);
       } else {
-        sol = seq.solve(models[i].problem);
+        sol = seq.solve(problem);
       }
       const auto after = seq.stats();
       const int b = v.fresh ? 1 : after.preconditioner_builds - before.preconditioner_builds;

@@ -170,6 +170,11 @@ struct PoroelasticStepper::Impl {
   std::array<std::vector<std::size_t>, 8> colour;  // elements per colour (active only)
 
   std::vector<double> u, p;        // state: full displacement, pressure per element
+  // BDF2 history: the fluid content G^T u + S p per pressure dof before the current state, and the
+  // length of the step that led to the current state (0: no step yet).
+  std::vector<double> content_before;
+  double dt_before = 0.0;
+  double dt_matrix = 0.0;  // the step length of the last step's matrix (backward Euler's form)
   int last_iter = 0;
   double last_res = 0.0;
 
@@ -922,10 +927,25 @@ core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, cons
   std::vector<double> b(n, 0.0), ffull(m.prob.solid.force_N);
   for (auto& f : ffull) f *= load_factor;
   m.restrict_add(ffull, b);
-  std::vector<double> gu, pold(m.np);
-  m.gtu(m.u, gu);
-  for (std::size_t i = 0; i < m.np; ++i) pold[i] = m.p[m.pel[i]];
-  for (std::size_t i = 0; i < m.np; ++i) b[m.nu + i] = -(gu[i] + m.s_diag[i] * pold[i]);
+  std::vector<double> content(m.np);  // fluid content G^T u + S p of the current state
+  m.gtu(m.u, content);
+  for (std::size_t i = 0; i < m.np; ++i) content[i] += m.s_diag[i] * m.p[m.pel[i]];
+  // BDF2 starts with a backward-Euler step: a BDF2 first step that takes the state before the ramp as
+  // rest moved as many elements of the defect model into another stimulus band at 2 steps, and 3x more
+  // at 1 step (bench/evaluate/README.md).
+  const bool bdf2 = m.opt.time_scheme == PoroTimeScheme::kBdf2 && m.dt_before > 0.0;
+  // Backward Euler: m + dt H p = m_old. Variable-step BDF2 (w = dt / dt_before):
+  // (1 + 2w)/(1 + w) m - (1 + w) m_old + w^2/(1 + w) m_older + dt H p = 0, divided by its first coefficient.
+  const double w = bdf2 ? dt_s / m.dt_before : 0.0;
+  const double a0 = bdf2 ? (1.0 + 2.0 * w) / (1.0 + w) : 1.0;
+  double dt_eff = dt_s / a0;
+  // Step lengths chosen to share one matrix (PoroelasticSequence's BDF2 ramp) meet it to rounding:
+  // snapped, so the factor and the preconditioner of the previous step serve this one.
+  if (bdf2 && std::abs(dt_eff - m.dt_matrix) <= 1e-12 * dt_eff) dt_eff = m.dt_matrix;
+  for (std::size_t i = 0; i < m.np; ++i)
+    b[m.nu + i] = bdf2 ? -((1.0 + w) * content[i] - w * w / (1.0 + w) * m.content_before[i]) / a0 : -content[i];
+  const double dt_step = dt_s;
+  dt_s = dt_eff;  // the matrix below is backward Euler's at this step length
   std::vector<double> x(n, 0.0);
   core::SolveStatus status;
   if (m.use_direct()) {
@@ -956,6 +976,9 @@ core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, cons
   m.expand(x, m.u);
   std::fill(m.p.begin(), m.p.end(), 0.0);
   for (std::size_t i = 0; i < m.np; ++i) m.p[m.pel[i]] = x[m.nu + i];
+  m.content_before = std::move(content);
+  m.dt_before = dt_step;
+  m.dt_matrix = dt_s;
   return status;
 }
 
@@ -1057,6 +1080,27 @@ void PoroelasticSequence::set_warm_start(const PoroelasticSolution& solution) {
   S.built_iterations = -1;
 }
 
+std::vector<double> ramp_step_ends(int steps, PoroTimeScheme scheme) {
+  std::vector<double> h(std::size_t(std::max(steps, 0)), 1.0);
+  if (scheme == PoroTimeScheme::kBdf2) {
+    // Step k > 1 (ratio w = h_k / h_{k-1}) has the matrix of a backward-Euler step of length
+    // h_k (1 + w) / (1 + 2 w); each is chosen to make that h_1: w^2 + (1 - 2 r) w - r = 0 with
+    // r = h_1 / h_{k-1}. The ratios are at most the golden ratio (step 2), inside variable-step
+    // BDF2's zero-stability bound 1 + sqrt(2), and tend to 1 with h_k -> 1.5 h_1.
+    for (std::size_t k = 1; k < h.size(); ++k) {
+      const double r = h[0] / h[k - 1];
+      const double w = 0.5 * ((2.0 * r - 1.0) + std::sqrt((1.0 - 2.0 * r) * (1.0 - 2.0 * r) + 4.0 * r));
+      h[k] = w * h[k - 1];
+    }
+  }
+  std::vector<double> ends(h.size() + 1, 0.0);
+  for (std::size_t k = 0; k < h.size(); ++k) ends[k + 1] = ends[k] + h[k];
+  const double total = ends.back();
+  for (auto& e : ends) e /= total;
+  ends.back() = 1.0;
+  return ends;
+}
+
 PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem) {
   State& S = *s_;
   const auto t0 = std::chrono::steady_clock::now();
@@ -1096,12 +1140,16 @@ PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem
   const bool have_last = !S.last.empty() && sized(S.last.back());
   const bool same_step = have_last && int(S.last.size()) == steps && sized(S.last.front());
   const bool two = same_step && int(S.before.size()) == steps && sized(S.before.front()) && sized(S.before.back());
-  const double dt = problem.ramp_time_s / steps;
+  const std::vector<double> ends = ramp_step_ends(steps, S.opt.time_scheme);
   sol.status = core::SolveStatus::kConverged;
   std::vector<std::pair<std::vector<double>, std::vector<double>>> states;
   std::vector<double> gu, gp;
   for (int s = 1; s <= steps; ++s) {
-    const double frac = double(s) / steps;
+    // Equal steps are computed as before the graded ones existed (the same bits).
+    const bool equal = S.opt.time_scheme == PoroTimeScheme::kBackwardEuler;
+    const double frac = equal ? double(s) / steps : ends[std::size_t(s)];
+    const double dt = equal ? problem.ramp_time_s / steps
+                            : problem.ramp_time_s * (ends[std::size_t(s)] - ends[std::size_t(s - 1)]);
     const std::vector<double>* pu = nullptr;
     const std::vector<double>* pp = nullptr;
     auto scaled = [&](const std::vector<double>& u, const std::vector<double>& p, double c) {
@@ -1128,8 +1176,9 @@ PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem
     } else if (have_last) {
       scaled(S.last.back().first, S.last.back().second, frac);
     } else if (s > 1) {
-      // Linear extrapolation in the load: the state at step s-1 scaled by s / (s-1).
-      scaled(stepper->displacement(), stepper->pressure(), double(s) / double(s - 1));
+      // Linear extrapolation in the load: the state at step s-1 scaled by the ratio of the loads.
+      scaled(stepper->displacement(), stepper->pressure(),
+             equal ? double(s) / double(s - 1) : frac / ends[std::size_t(s - 1)]);
     }
     const auto st = stepper->step(frac, dt, pu, pp);
     sol.iterations += stepper->last_iterations();

@@ -90,6 +90,16 @@ enum class PoroSchurApproximation {
   kSparseIncomplete,  ///< the same matrix, incomplete Cholesky (cheaper to apply, more iterations)
 };
 
+/// Time discretisation of the mass balance in each step.
+enum class PoroTimeScheme {
+  kBackwardEuler,  ///< first order: (m - m_old) / dt + H p = 0, with m = G^T u + S p the fluid content
+  /// Second order: the variable-step BDF2 formula over the last two steps, a backward-Euler step
+  /// where there is no earlier step. Its matrix is backward Euler's with dt scaled by
+  /// (1 + w) / (1 + 2 w), w = dt / previous dt. PoroelasticSequence grades the ramp's steps
+  /// (ramp_step_ends) so that every step has the first one's matrix: the same cost as backward Euler.
+  kBdf2,
+};
+
 /// Options of the poroelastic solve; validate() returns the first rule broken.
 struct PoroelasticOptions {
   double relative_tolerance = 1e-4;      ///< MINRES: preconditioned residual / preconditioned rhs (see above)
@@ -130,6 +140,7 @@ struct PoroelasticOptions {
   /// a thread of its own while the multigrid cycle is on its coarse levels, which use one thread
   /// (ElasticSolver::apply_preconditioner). The numbers are the same either way.
   bool overlap_pressure_solve = true;
+  PoroTimeScheme time_scheme = PoroTimeScheme::kBackwardEuler;
   /// The first rule broken, if any (keys: the member names, "multigrid.<name>").
   core::Violation validate() const;
 };
@@ -178,6 +189,11 @@ struct PoroelasticReuse {
   /// The first rule broken, if any.
   core::Violation validate() const;
 };
+
+/// Ends of the ramp's time steps as fractions of the ramp, 0 first and 1 last (steps + 1 values):
+/// equal steps for backward Euler; for BDF2 steps graded so that all share one matrix (the first,
+/// backward-Euler step is the shortest, 0.38 of the ramp at 2 steps).
+std::vector<double> ramp_step_ends(int steps, PoroTimeScheme scheme);
 
 /// Counters of a PoroelasticSequence (tests, benchmarks).
 struct PoroelasticSequenceStats {

@@ -121,6 +121,89 @@ TEST(PoroelasticTerzaghi, PressureProfileAndConsolidationMatchSeries) {
   std::printf("[ measured ] Terzaghi: max |p/p0 - series| %.4f, max relative error of U %.4f\n", worst_p, worst_u);
 }
 
+// The regeneration loop ramps its load over 1 s in a few steps and reads the stimulus at the end,
+// so the time discretisation's error is part of the stimulus. On a Terzaghi column ramped over a
+// fifth of its consolidation time, the end-of-ramp pressure converges at first order with backward
+// Euler and at second order with BDF2 (against a 2048-step BDF2 run).
+TEST(PoroelasticTimeScheme, Bdf2ConvergesAtSecondOrderOnARampedColumn) {
+  Terzaghi tz;
+  const double ramp_s = 0.2 * Terzaghi::kH * Terzaghi::kH / tz.c;
+  auto end_of_ramp = [&](fem::PoroTimeScheme scheme, int steps) {
+    fem::PoroelasticOptions opt;
+    opt.linear_solver = fem::PoroLinearSolver::kDirect;
+    opt.time_scheme = scheme;
+    fem::PoroelasticStepper st(tz.prob, opt);
+    for (int s = 1; s <= steps; ++s)
+      EXPECT_EQ(st.step(double(s) / steps, ramp_s / steps), core::SolveStatus::kConverged);
+    return st.pressure();
+  };
+  const auto reference = end_of_ramp(fem::PoroTimeScheme::kBdf2, 2048);
+  auto error = [&](fem::PoroTimeScheme scheme, int steps) {
+    const auto p = end_of_ramp(scheme, steps);
+    double worst = 0.0;
+    for (std::size_t e = 0; e < p.size(); ++e) worst = std::max(worst, std::abs(p[e] - reference[e]) / tz.p0);
+    return worst;
+  };
+  using fem::PoroTimeScheme;
+  const double be4 = error(PoroTimeScheme::kBackwardEuler, 4), be8 = error(PoroTimeScheme::kBackwardEuler, 8),
+               be16 = error(PoroTimeScheme::kBackwardEuler, 16);
+  const double bdf4 = error(PoroTimeScheme::kBdf2, 4), bdf8 = error(PoroTimeScheme::kBdf2, 8),
+               bdf16 = error(PoroTimeScheme::kBdf2, 16);
+  std::printf("[ measured ] end-of-ramp max |dp|/p0 at 4 / 8 / 16 steps: backward Euler %.2e %.2e %.2e, "
+              "BDF2 %.2e %.2e %.2e\n", be4, be8, be16, bdf4, bdf8, bdf16);
+  // Observed orders log2(e(n) / e(2n)).
+  EXPECT_NEAR(std::log2(be8 / be16), 1.0, 0.2);
+  EXPECT_GT(std::log2(bdf8 / bdf16), 1.8);
+  EXPECT_LT(bdf4, 0.5 * be4);
+}
+
+// The loop's path: PoroelasticSequence grades BDF2's ramp steps so that all share the first step's
+// matrix. Still second order, and one preconditioner build per problem, as with backward Euler.
+TEST(PoroelasticTimeScheme, GradedBdf2RampIsSecondOrderWithOneMatrix) {
+  Terzaghi tz;
+  auto problem = tz.prob;
+  problem.ramp_time_s = 0.2 * Terzaghi::kH * Terzaghi::kH / tz.c;
+  const auto ends = fem::ramp_step_ends(4, fem::PoroTimeScheme::kBdf2);
+  ASSERT_EQ(ends.size(), 5u);
+  EXPECT_EQ(ends.front(), 0.0);
+  EXPECT_EQ(ends.back(), 1.0);
+  for (std::size_t k = 1; k < ends.size(); ++k) EXPECT_GT(ends[k], ends[k - 1]);
+  const auto equal = fem::ramp_step_ends(4, fem::PoroTimeScheme::kBackwardEuler);
+  for (std::size_t k = 0; k < equal.size(); ++k) EXPECT_DOUBLE_EQ(equal[k], 0.25 * double(k));
+  auto end_of_ramp = [&](fem::PoroTimeScheme scheme, int steps, fem::PoroLinearSolver solver, int* builds) {
+    fem::PoroelasticOptions opt;
+    opt.linear_solver = solver;
+    opt.relative_tolerance = 1e-12;
+    opt.time_scheme = scheme;
+    problem.time_steps = steps;
+    fem::PoroelasticSequence seq(opt);
+    const auto sol = seq.solve(problem);
+    EXPECT_EQ(sol.status, core::SolveStatus::kConverged);
+    if (builds) *builds = seq.stats().preconditioner_builds;
+    return sol.pressure_MPa;
+  };
+  using fem::PoroLinearSolver;
+  using fem::PoroTimeScheme;
+  const auto reference = end_of_ramp(PoroTimeScheme::kBdf2, 2048, PoroLinearSolver::kDirect, nullptr);
+  auto error = [&](PoroTimeScheme scheme, int steps) {
+    const auto p = end_of_ramp(scheme, steps, PoroLinearSolver::kDirect, nullptr);
+    double worst = 0.0;
+    for (std::size_t e = 0; e < p.size(); ++e) worst = std::max(worst, std::abs(p[e] - reference[e]) / tz.p0);
+    return worst;
+  };
+  const double be2 = error(PoroTimeScheme::kBackwardEuler, 2), bdf2 = error(PoroTimeScheme::kBdf2, 2);
+  const double bdf8 = error(PoroTimeScheme::kBdf2, 8), bdf16 = error(PoroTimeScheme::kBdf2, 16);
+  std::printf("[ measured ] graded BDF2 end-of-ramp max |dp|/p0 at 2 / 8 / 16 steps %.2e %.2e %.2e; "
+              "backward Euler at 2 steps %.2e\n", bdf2, bdf8, bdf16, be2);
+  EXPECT_GT(std::log2(bdf8 / bdf16), 1.8);
+  EXPECT_LT(bdf2, be2);  // measured: 0.51 of its error at 2 steps
+  int builds_bdf2 = 0, builds_be = 0;
+  end_of_ramp(PoroTimeScheme::kBdf2, 4, PoroLinearSolver::kMinres, &builds_bdf2);
+  end_of_ramp(PoroTimeScheme::kBackwardEuler, 4, PoroLinearSolver::kMinres, &builds_be);
+  EXPECT_EQ(builds_be, 1);
+  EXPECT_EQ(builds_bdf2, 1);
+}
+
 TEST(PoroelasticDrainage, DrainedFaceHoldsZeroPressure) {
   Terzaghi tz;
   fem::PoroelasticOptions opt;
