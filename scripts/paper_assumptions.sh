@@ -20,8 +20,13 @@
 #   horizon the reduced-horizon table on the default model: the six paper designs and the ten of
 #          designs/horizon/ to day 150, one after another with their progress logs (the time per
 #          horizon is read from them; ~2.5 min a run).
+#   ramp   the load ramp's time discretisation: two backward-Euler steps (the model before
+#          2026.12.25-2), BDF2 at 2 steps (the default) and at 8 (converged), day 60 on axial Type 1,
+#          axial Type 2 and radial Type 1; BDF2 at 3 and 4 steps on axial Type 2; axial Type 2 to day
+#          150 with both schemes at 2 steps and BDF2 at 4; writes ramp_scheme_ingrowth.csv and
+#          ramp_scheme_bands.csv itself (~25 minutes).
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|tables]...   # default: all; finished runs are skipped
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
@@ -88,6 +93,26 @@ fe() {
     run "fe_every_day/$d" "$d" 60 "$DEFECT" --fe-every-days 1
   done
   for d in axial_type2 radial_type1; do run "fe_every_day_d150/$d" "$d" 150 "$DEFECT" --fe-every-days 1; done
+}
+
+ramp() {
+  local dirs=()
+  for d in axial_type1 axial_type2 radial_type1; do
+    for v in euler:2 bdf2:2 bdf2:8; do
+      run "ramp_${v/:/_}/$d" "$d" 60 "$DEFECT" --ramp-scheme "${v%:*}" --ramp-steps "${v#*:}"
+      dirs+=("$S/ramp_${v/:/_}/$d")
+    done
+  done
+  for v in bdf2:3 bdf2:4; do
+    run "ramp_${v/:/_}/axial_type2" axial_type2 60 "$DEFECT" --ramp-scheme "${v%:*}" --ramp-steps "${v#*:}"
+    dirs+=("$S/ramp_${v/:/_}/axial_type2")
+  done
+  for v in euler:2 bdf2:2 bdf2:4; do
+    run "ramp_${v/:/_}_d150/axial_type2" axial_type2 150 "$DEFECT" --ramp-scheme "${v%:*}" --ramp-steps "${v#*:}"
+    dirs+=("$S/ramp_${v/:/_}_d150/axial_type2")
+  done
+  python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --csv results/paper/ramp_scheme_ingrowth.csv
+  python3 scripts/horizon_table.py bands "${dirs[@]}" --csv results/paper/ramp_scheme_bands.csv
 }
 
 seeds() {
@@ -264,10 +289,10 @@ tables() {
   fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon tables
+[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon ramp tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, ramp, tables)" >&2; exit 2 ;;
   esac
 done

@@ -24,7 +24,7 @@
 //   coarse:N   most dofs of the coarsest multigrid level (default: PoroelasticOptions::multigrid)
 //   range:R    Chebyshev smoother range (default: PoroelasticOptions::multigrid)
 //   poisson:P  preconditioner_max_poisson (default 0.45)
-//   bdf2       second-order BDF2 time steps (fem::PoroTimeScheme::kBdf2)
+//   bdf2       BDF2 time steps (the loop's default, evaluate::RegenerationOptions::poro); euler: backward Euler
 //   steps:N    N backward-Euler steps over the load ramp instead of the recorded count (the time
 //              discretisation of the stimulus; the loop's default is evaluate::RegenerationOptions::ramp_steps)
 // One JSON object per update and variant, then one per variant with the totals:
@@ -65,7 +65,7 @@ struct Variant {
   std::string name;
   bool fresh = false;
   fem::PoroelasticReuse reuse;
-  fem::PoroelasticOptions opt;
+  fem::PoroelasticOptions opt = evaluate::RegenerationOptions{}.poro;  // the loop's solver options
   int ramp_steps = 0;  ///< 0: as recorded
 };
 
@@ -92,6 +92,7 @@ Variant parse_variant(const std::string& name) {
     else if (part.rfind("range:", 0) == 0) v.opt.multigrid.smoother_range = std::atof(part.c_str() + 6);
     else if (part.rfind("poisson:", 0) == 0) v.opt.preconditioner_max_poisson = std::atof(part.c_str() + 8);
     else if (part == "bdf2") v.opt.time_scheme = fem::PoroTimeScheme::kBdf2;
+    else if (part == "euler") v.opt.time_scheme = fem::PoroTimeScheme::kBackwardEuler;
     else if (part.rfind("steps:", 0) == 0) v.ramp_steps = std::atoi(part.c_str() + 6);
     else {
       std::fprintf(stderr, "unknown variant part %s\n", part.c_str());

@@ -49,7 +49,8 @@ struct EvaluateOptions {
   int fe_every_days = evaluate::Fidelity{}.fe_update_every_days;
   int first_fe_day = evaluate::Fidelity{}.first_fe_update_day;
   int ramp_steps = evaluate::RegenerationOptions{}.ramp_steps;
-  std::string ramp_scheme = fem::PoroelasticOptions{}.time_scheme == fem::PoroTimeScheme::kBdf2 ? "bdf2" : "euler";
+  std::string ramp_scheme =
+      evaluate::RegenerationOptions{}.poro.time_scheme == fem::PoroTimeScheme::kBdf2 ? "bdf2" : "euler";
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";

@@ -25,13 +25,23 @@ namespace fgs::evaluate {
 struct RegenerationOptions {
   Fidelity fidelity;
   abm::AbmOptions abm;                ///< rates and rule options (abm.seed is set from fidelity.seed)
-  fem::PoroelasticOptions poro;       ///< strain / velocity definitions, linear solver
+  /// Strain / velocity definitions, linear solver, time scheme. The ramp's steps are BDF2 (graded so
+  /// that they share one matrix, fem::ramp_step_ends). On four recorded updates of the 1 mm defect
+  /// model, the two backward-Euler steps used before put 3.4 % of the pore elements in another
+  /// stimulus band than a 16-step BDF2 ramp, two BDF2 steps 1.5 %, for 3 % more MINRES iterations;
+  /// axial Type 2's day-60 ingrowth was 0.93 points above an 8-step BDF2 run with backward Euler and
+  /// is 0.16 below it with BDF2 (results/paper/README.md, "Time discretisation of the load ramp").
+  fem::PoroelasticOptions poro = [] {
+    fem::PoroelasticOptions o;
+    o.time_scheme = fem::PoroTimeScheme::kBdf2;
+    return o;
+  }();
   fem::PoroelasticReuse poro_reuse;   ///< what one FE update's solve carries to the next
   fem::SolverOptions elastic;         ///< day-0 stress solve and the elastic stimulus solves
   RegionalOptions regional;           ///< bins of the regional ingrowth records (RegenerationRun::regional)
   int moving_average_days = 10;       ///< matrix maturation: properties averaged over this many days
   double ramp_time_s = 1.0;           ///< load ramp of each poroelastic solve [s]
-  int ramp_steps = 2;                 ///< backward-Euler steps over the ramp
+  int ramp_steps = 2;                 ///< time steps over the ramp (poro.time_scheme)
   std::vector<int> snapshot_days;     ///< days whose x–z and y–z tissue sections are kept
   /// Called with each poroelastic FE update's problem (day, problem) before it is solved, for solver
   /// studies on the loop's real sequence of problems (bench/fem/bench_poro_updates); empty: not called.

@@ -933,7 +933,10 @@ core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, cons
   // BDF2 starts with a backward-Euler step: a BDF2 first step that takes the state before the ramp as
   // rest moved as many elements of the defect model into another stimulus band at 2 steps, and 3x more
   // at 1 step (bench/evaluate/README.md).
-  const bool bdf2 = m.opt.time_scheme == PoroTimeScheme::kBdf2 && m.dt_before > 0.0;
+  // A step more than 1 + sqrt(2) times the one before is backward Euler: variable-step BDF2 is not
+  // zero-stable beyond that ratio.
+  const bool bdf2 = m.opt.time_scheme == PoroTimeScheme::kBdf2 && m.dt_before > 0.0 &&
+                    dt_s <= (1.0 + std::sqrt(2.0)) * m.dt_before;
   // Backward Euler: m + dt H p = m_old. Variable-step BDF2 (w = dt / dt_before):
   // (1 + 2w)/(1 + w) m - (1 + w) m_old + w^2/(1 + w) m_older + dt H p = 0, divided by its first coefficient.
   const double w = bdf2 ? dt_s / m.dt_before : 0.0;

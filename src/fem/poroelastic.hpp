@@ -94,7 +94,8 @@ enum class PoroSchurApproximation {
 enum class PoroTimeScheme {
   kBackwardEuler,  ///< first order: (m - m_old) / dt + H p = 0, with m = G^T u + S p the fluid content
   /// Second order: the variable-step BDF2 formula over the last two steps, a backward-Euler step
-  /// where there is no earlier step. Its matrix is backward Euler's with dt scaled by
+  /// where there is no earlier step or the step is more than 1 + sqrt(2) times the one before (the
+  /// formula's zero-stability bound). Its matrix is backward Euler's with dt scaled by
   /// (1 + w) / (1 + 2 w), w = dt / previous dt. PoroelasticSequence grades the ramp's steps
   /// (ramp_step_ends) so that every step has the first one's matrix: the same cost as backward Euler.
   kBdf2,
@@ -140,6 +141,8 @@ struct PoroelasticOptions {
   /// a thread of its own while the multigrid cycle is on its coarse levels, which use one thread
   /// (ElasticSolver::apply_preconditioner). The numbers are the same either way.
   bool overlap_pressure_solve = true;
+  /// Backward Euler here (any load history); the regeneration loop's ramp uses BDF2
+  /// (evaluate::RegenerationOptions::poro).
   PoroTimeScheme time_scheme = PoroTimeScheme::kBackwardEuler;
   /// The first rule broken, if any (keys: the member names, "multigrid.<name>").
   core::Violation validate() const;
