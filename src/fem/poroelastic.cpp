@@ -930,11 +930,10 @@ core::SolveStatus PoroelasticStepper::step(double load_factor, double dt_s, cons
   std::vector<double> content(m.np);  // fluid content G^T u + S p of the current state
   m.gtu(m.u, content);
   for (std::size_t i = 0; i < m.np; ++i) content[i] += m.s_diag[i] * m.p[m.pel[i]];
-  // BDF2 starts with a backward-Euler step: a BDF2 first step that takes the state before the ramp as
-  // rest moved as many elements of the defect model into another stimulus band at 2 steps, and 3x more
-  // at 1 step (bench/evaluate/README.md).
-  // A step more than 1 + sqrt(2) times the one before is backward Euler: variable-step BDF2 is not
-  // zero-stable beyond that ratio.
+  // BDF2 needs the state before the last one, so a stepper's first step is backward Euler (taking the
+  // state before a ramp as rest instead gained nothing on the defect model's updates,
+  // bench/evaluate/README.md). A step more than 1 + sqrt(2) times the one before is backward Euler
+  // too: variable-step BDF2 is not zero-stable beyond that ratio.
   const bool bdf2 = m.opt.time_scheme == PoroTimeScheme::kBdf2 && m.dt_before > 0.0 &&
                     dt_s <= (1.0 + std::sqrt(2.0)) * m.dt_before;
   // Backward Euler: m + dt H p = m_old. Variable-step BDF2 (w = dt / dt_before):
