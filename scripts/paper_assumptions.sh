@@ -23,8 +23,8 @@
 #   ramp   the load ramp's time discretisation: two backward-Euler steps (the model before
 #          2026.12.25-2), BDF2 at 2 steps (the default) and at 8 (converged), day 60 on axial Type 1,
 #          axial Type 2 and radial Type 1; BDF2 at 3 and 4 steps on axial Type 2; axial Type 2 to day
-#          150 with both schemes at 2 steps and BDF2 at 4, the radial designs to day 150 on the
-#          default; writes ramp_scheme_ingrowth.csv and ramp_scheme_bands.csv itself (~35 minutes).
+#          150 with both schemes at 2 steps and BDF2 at 4, the other five paper designs to day 150
+#          on the default; writes ramp_scheme_ingrowth.csv and ramp_scheme_bands.csv (~40 minutes).
 #
 #   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|tables]...   # default: all; finished runs are skipped
 #
@@ -111,8 +111,8 @@ ramp() {
     run "ramp_${v/:/_}_d150/axial_type2" axial_type2 150 "$DEFECT" --ramp-scheme "${v%:*}" --ramp-steps "${v#*:}"
     dirs+=("$S/ramp_${v/:/_}_d150/axial_type2")
   done
-  # The radial order at day 150 on the new default (the designs are 0.6-3.9 points apart).
-  for d in radial_uniform radial_type1 radial_type2; do
+  # The other five paper designs to day 150 on the default (the axial and radial orders).
+  for d in axial_uniform axial_type1 radial_uniform radial_type1 radial_type2; do
     run "ramp_bdf2_2_d150/$d" "$d" 150 "$DEFECT" --ramp-scheme bdf2 --ramp-steps 2
     dirs+=("$S/ramp_bdf2_2_d150/$d")
   done
