@@ -29,8 +29,8 @@ struct RegenerationOptions {
   /// that they share one matrix, fem::ramp_step_ends). On four recorded updates of the 1 mm defect
   /// model, the two backward-Euler steps used before put 3.4 % of the pore elements in another
   /// stimulus band than a 16-step BDF2 ramp, two BDF2 steps 1.5 %, for 3 % more MINRES iterations;
-  /// axial Type 2's day-60 ingrowth was 0.93 points above an 8-step BDF2 run with backward Euler and
-  /// is 0.16 below it with BDF2 (results/paper/README.md, "Time discretisation of the load ramp").
+  /// axial Type 2's day-60 ingrowth was 0.95 points above an 8-step BDF2 run with backward Euler and
+  /// is 0.15 below it with BDF2 (results/paper/README.md, "Time discretisation of the load ramp").
   fem::PoroelasticOptions poro = [] {
     fem::PoroelasticOptions o;
     o.time_scheme = fem::PoroTimeScheme::kBdf2;
