@@ -25,7 +25,7 @@
 //   range:R    Chebyshev smoother range (default: PoroelasticOptions::multigrid)
 //   poisson:P  preconditioner_max_poisson (default 0.45)
 //   bdf2       BDF2 time steps (the loop's default, evaluate::RegenerationOptions::poro); euler: backward Euler
-//   steps:N    N backward-Euler steps over the load ramp instead of the recorded count (the time
+//   steps:N    N steps of the variant's time scheme over the load ramp instead of the recorded count (the time
 //              discretisation of the stimulus; the loop's default is evaluate::RegenerationOptions::ramp_steps)
 // One JSON object per update and variant, then one per variant with the totals:
 //   {"variant":..,"day":..,"iterations":..,"wall_s":..,"builds":..,"analyses":..,
