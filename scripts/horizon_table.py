@@ -163,8 +163,9 @@ def cmd_ingrowth(args):
         else:  # a folder per variant holding one folder per design: name the variant
             name += f" ({run_label(d)})"
         paper_s = ("3–4 / " + " / ".join(fmt(p, 0) for p in paper[1:])) if paper else "radial: close to each other"
-        rows.append([name] + [fmt(ts[day]["ingrowth_percent"]) if day in ts else "-" for day in days] +
-                    [fmt(ts[150]["immature_percent"]) if 150 in ts else "-", paper_s])
+        nd = args.digits
+        rows.append([name] + [fmt(ts[day]["ingrowth_percent"], nd) if day in ts else "-" for day in days] +
+                    [fmt(ts[150]["immature_percent"], nd) if 150 in ts else "-", paper_s])
     print(md_table(header, rows))
     write_csv(args.csv, header, rows)
 
@@ -438,6 +439,8 @@ def main():
         p = sub.add_parser(name)
         p.add_argument("dirs", nargs="+")
         p.add_argument("--csv", default="")
+        if name == "ingrowth":
+            p.add_argument("--digits", type=int, default=1, help="decimals of the ingrowth values")
         if name == "bands":
             p.add_argument("--windows", default="6-30,31-60,61-90,91-150")
         if name == "horizon":

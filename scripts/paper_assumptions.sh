@@ -26,11 +26,17 @@
 #          150 with both schemes at 2 steps and BDF2 at 4, the other five paper designs to day 150
 #          on the default; writes ramp_scheme_ingrowth.csv and ramp_scheme_bands.csv (~40 minutes).
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|tables]...   # default: all; finished runs are skipped
+#   between the stimulus on the days between FE updates: held (the model before 2026.12.25-3) or
+#          extrapolated along the last two updates, every 3 and every 6 days, day 60 on the six
+#          designs; every day (the paper), held every 3 days and extrapolated every 6 to day 150 on
+#          the six; writes between_updates_ingrowth.csv (~65 minutes, the every-day runs 50 of them).
+#
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
-# run uses 2 threads; about 85 minutes in all on 2 idle cores.
+# run uses 2 threads; all steps take roughly 6-7 hours on 2 idle cores (tornado150 ~1.7 h, tornado
+# ~1.1 h, fine ~1 h; the sum of the per-step estimates above).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN="${FGS_BIN:-build/src/cli/fgscaffold}"
@@ -118,6 +124,21 @@ ramp() {
   done
   python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --csv results/paper/ramp_scheme_ingrowth.csv
   python3 scripts/horizon_table.py bands "${dirs[@]}" --csv results/paper/ramp_scheme_bands.csv
+}
+
+between() {  # every flag explicit, so that the runs do not depend on the defaults of the day
+  local dirs=()
+  for d in $SIX; do
+    for v in hold:6 extrapolate:3; do
+      run "between_${v/:/_}/$d" "$d" 60 "$DEFECT" --between-updates "${v%:*}" --fe-every-days "${v#*:}"
+      dirs+=("$S/between_${v/:/_}/$d")
+    done
+    for v in hold:3 extrapolate:6 hold:1; do
+      run "between_${v/:/_}_d150/$d" "$d" 150 "$DEFECT" --between-updates "${v%:*}" --fe-every-days "${v#*:}"
+      dirs+=("$S/between_${v/:/_}_d150/$d")
+    done
+  done
+  python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --digits 2 --csv results/paper/between_updates_ingrowth.csv
 }
 
 seeds() {
@@ -294,10 +315,10 @@ tables() {
   fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon ramp tables
+[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon ramp between tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, ramp, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, ramp, between, tables)" >&2; exit 2 ;;
   esac
 done

@@ -48,9 +48,9 @@ struct EvaluateOptions {
   double element_mm = evaluate::Fidelity{}.fe_element_mm;
   int fe_every_days = evaluate::Fidelity{}.fe_update_every_days;
   int first_fe_day = evaluate::Fidelity{}.first_fe_update_day;
+  std::string between_updates = evaluate::to_string(evaluate::Fidelity{}.between_updates);
   int ramp_steps = evaluate::RegenerationOptions{}.ramp_steps;
-  std::string ramp_scheme =
-      evaluate::RegenerationOptions{}.poro.time_scheme == fem::PoroTimeScheme::kBdf2 ? "bdf2" : "euler";
+  std::string ramp_scheme = fem::to_string(evaluate::RegenerationOptions{}.poro.time_scheme);
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
@@ -170,8 +170,12 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
   ro.fidelity.fe_update_every_days = opt.fe_every_days;
   ro.fidelity.first_fe_update_day = opt.first_fe_day;
+  ro.fidelity.between_updates = opt.between_updates == evaluate::to_string(evaluate::StimulusBetweenUpdates::kExtrapolate)
+                                    ? evaluate::StimulusBetweenUpdates::kExtrapolate
+                                    : evaluate::StimulusBetweenUpdates::kHold;
   ro.ramp_steps = opt.ramp_steps;
-  ro.poro.time_scheme = opt.ramp_scheme == "bdf2" ? fem::PoroTimeScheme::kBdf2 : fem::PoroTimeScheme::kBackwardEuler;
+  ro.poro.time_scheme = opt.ramp_scheme == fem::to_string(fem::PoroTimeScheme::kBdf2) ? fem::PoroTimeScheme::kBdf2
+                                                                                    : fem::PoroTimeScheme::kBackwardEuler;
   ro.elastic.threads = common.threads;
   ro.poro.strain = opt.strain == "engineering" ? fem::ShearStrainDefinition::kEngineering
                                                : fem::ShearStrainDefinition::kTensor;
@@ -210,7 +214,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
   std::ostringstream key_text;
   key_text << evaluate::kModelVersion << '|' << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
-           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
+           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.between_updates << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
@@ -381,6 +385,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                                   {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
                                   {"fe_every_days", opt.fe_every_days}, {"first_fe_day", opt.first_fe_day},
                                   {"ramp_steps", opt.ramp_steps}, {"ramp_scheme", opt.ramp_scheme},
+                                  {"stimulus_between_updates", opt.between_updates},
                                   {"seed", common.seed}, {"threads", common.threads}});
   if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
     std::fprintf(stderr, "warning: %s\n", e.c_str());
@@ -405,10 +410,16 @@ const bool registered = register_command(
        app.add_option("--fe-every-days", opt->fe_every_days, "days between FE updates (the paper: 1; the group's public code: 3)")
            ->capture_default_str();
        app.add_option("--first-fe-day", opt->first_fe_day, "day of the first FE update")->capture_default_str();
+       app.add_option("--between-updates", opt->between_updates,
+                      "stimulus between FE updates: hold (the last update's) or extrapolate (along the last two updates)")
+           ->check(one_of("--between-updates", {evaluate::to_string(evaluate::StimulusBetweenUpdates::kHold),
+                                                evaluate::to_string(evaluate::StimulusBetweenUpdates::kExtrapolate)}))
+           ->capture_default_str();
        app.add_option("--ramp-steps", opt->ramp_steps, "time steps over the 1 s load ramp of each poroelastic update")
            ->capture_default_str();
        app.add_option("--ramp-scheme", opt->ramp_scheme, "time scheme of the ramp steps: euler (backward, first order) or bdf2 (second order)")
-           ->check(one_of("--ramp-scheme", {"euler", "bdf2"}))->capture_default_str();
+           ->check(one_of("--ramp-scheme", {fem::to_string(fem::PoroTimeScheme::kBackwardEuler),
+                                             fem::to_string(fem::PoroTimeScheme::kBdf2)}))->capture_default_str();
        opt->snapshot_option = app.add_option("--snapshot-days", opt->snapshot_days, "days of the tissue maps")
                                ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--strain", opt->strain, "octahedral shear strain definition")

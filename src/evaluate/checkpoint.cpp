@@ -11,7 +11,7 @@ namespace {
 
 // Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
 // records (RegionalSeries). Older files are ignored (a fresh start).
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '6'};
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '7'};
 
 class Writer {
  public:
@@ -101,6 +101,9 @@ std::string encode_checkpoint(const RegenerationState& s, const std::string& key
   w.pod(std::uint64_t(s.history.size()));
   for (const auto& p : s.history) put_props(w, p);
   w.vec(s.stimulus);
+  w.vec(s.previous_stimulus);
+  w.pod(std::int32_t(s.stimulus_day));
+  w.pod(std::int32_t(s.previous_stimulus_day));
   w.vec(s.last_displacement_mm);
   w.vec(s.last_pressure_MPa);
   w.pod(std::uint8_t(s.have_last));
@@ -147,6 +150,12 @@ std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, con
     if (nh > 1000) return std::nullopt;
     for (std::uint64_t i = 0; i < nh; ++i) s.history.push_back(get_props(r));
     s.stimulus = r.vec<float>();
+    s.previous_stimulus = r.vec<float>();
+    s.stimulus_day = r.pod<std::int32_t>();
+    s.previous_stimulus_day = r.pod<std::int32_t>();
+    if (!s.previous_stimulus.empty() &&
+        (s.previous_stimulus.size() != s.stimulus.size() || s.previous_stimulus_day >= s.stimulus_day))
+      return std::nullopt;
     s.last_displacement_mm = r.vec<double>();
     s.last_pressure_MPa = r.vec<double>();
     s.have_last = r.pod<std::uint8_t>() != 0;

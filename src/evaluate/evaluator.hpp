@@ -30,6 +30,14 @@ enum class StimulusModel {
   kElasticDrained,
 };
 
+/// The stimulus the cells act on between two FE updates.
+enum class StimulusBetweenUpdates {
+  kHold,         ///< the last update's S, unchanged (the group's public code)
+  /// S extrapolated per element along the line through the last two updates (clamped at 0); the
+  /// last update's S until there are two.
+  kExtrapolate,
+};
+
 /// How expensive an evaluation is. Search calls the reduced horizon hundreds of times.
 struct Fidelity {
   int horizon_days = 150;        ///< days simulated (0: day-0 stress only)
@@ -40,7 +48,8 @@ struct Fidelity {
   /// stimulus is affordable at 1 mm; one elastic solve at 0.5 mm costs seconds.
   double stress_element_mm = 0.0;
   int fe_update_every_days = 3;  ///< FE re-solved every N days ...
-  int first_fe_update_day = 6;   ///< ... from this day on; stimulus held in between
+  int first_fe_update_day = 6;   ///< ... from this day on
+  StimulusBetweenUpdates between_updates = StimulusBetweenUpdates::kHold;  ///< S on the days between
   std::uint64_t seed = 1;        ///< ABM random seed
   StimulusModel stimulus = StimulusModel::kPoroelastic;  ///< FE model of the mechanical stimulus
 
@@ -56,6 +65,8 @@ struct Fidelity {
 
 /// "poroelastic" or "elastic" (the names study files and the command line use).
 const char* to_string(StimulusModel model);
+/// "hold" or "extrapolate" (the names study files and the command line use).
+const char* to_string(StimulusBetweenUpdates rule);
 
 /// Progress callback: one human-readable line (day, ingrowth so far, time left).
 using ProgressFn = std::function<void(const std::string&)>;

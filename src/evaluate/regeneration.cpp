@@ -145,6 +145,12 @@ TissueSnapshot snapshot(const defect::DefectModel& model, const abm::Regeneratio
 
 }  // namespace
 
+void extrapolate_stimulus(const std::vector<float>& last, const std::vector<float>& before, float w,
+                          std::vector<float>& out) {
+  out.resize(last.size());
+  for (std::size_t e = 0; e < last.size(); ++e) out[e] = std::max(0.0f, last[e] + w * (last[e] - before[e]));
+}
+
 core::Violation Fidelity::validate() const {
   auto bad = [](const char* key, double v, std::string rule) {
     return core::Violation{key, core::format_number(v), std::move(rule)};
@@ -321,7 +327,11 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   run.days[0].p99_von_mises_MPa = stress.p99_MPa;
   keep_snapshot(0);
 
-  std::vector<float> stimulus;  // per element; empty until the first FE update
+  std::vector<float> stimulus;  // per element, of the last FE update; empty until the first
+  // The update before it and the two updates' days (kExtrapolate); previous_stimulus empty until then.
+  std::vector<float> previous_stimulus;
+  int stimulus_day = 0, previous_stimulus_day = 0;
+  std::vector<float> applied;   // what the cells act on today
   fem::PoroelasticSolution last;
   bool have_last = false;
   // The poroelastic updates: one grid, slowly changing properties (PoroelasticReuse).
@@ -337,6 +347,9 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     cells.restore_state(r->cells);
     history.assign(r->history.begin(), r->history.end());
     stimulus = r->stimulus;
+    previous_stimulus = r->previous_stimulus;
+    stimulus_day = r->stimulus_day;
+    previous_stimulus_day = r->previous_stimulus_day;
     // The iterative solves stop at a tolerance, so their result depends on the warm start: restore it
     // whole, or a resumed run would part from the uninterrupted one at the next update.
     last.displacement_mm = r->last_displacement_mm;
@@ -362,6 +375,9 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     st.cells = cells.save_state();
     st.history.assign(history.begin(), history.end());
     st.stimulus = stimulus;
+    st.previous_stimulus = previous_stimulus;
+    st.stimulus_day = stimulus_day;
+    st.previous_stimulus_day = previous_stimulus_day;
     st.last_displacement_mm = last.displacement_mm;
     st.last_pressure_MPa = last.pressure_MPa;
     st.have_last = have_last;
@@ -405,6 +421,11 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
         displacement = sol.displacement_mm;
         last.displacement_mm = sol.displacement_mm;
       }
+      if (fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !stimulus.empty()) {
+        previous_stimulus.swap(stimulus);
+        previous_stimulus_day = stimulus_day;
+      }
+      stimulus_day = day;
       stimulus.resize(gamma.size());
       double sum = 0, n = 0;
       bands.fill(0.0);
@@ -426,7 +447,13 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
 
     // 2. The cells' day, then the new matrix into the property history.
     t0 = Clock::now();
-    cells.step(day, stimulus);
+    const std::vector<float>* today = &stimulus;
+    if (fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !fe_update && !previous_stimulus.empty()) {
+      extrapolate_stimulus(stimulus, previous_stimulus,
+                           float(day - stimulus_day) / float(stimulus_day - previous_stimulus_day), applied);
+      today = &applied;
+    }
+    cells.step(day, *today);
     history.push_back(day == first_day ? tissue_props.reset(cells) : tissue_props.update(cells));
     while (int(history.size()) > opt.moving_average_days) history.pop_front();
     record(day);
@@ -467,6 +494,10 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
 
 const char* to_string(StimulusModel model) {
   return model == StimulusModel::kPoroelastic ? "poroelastic" : "elastic";
+}
+
+const char* to_string(StimulusBetweenUpdates rule) {
+  return rule == StimulusBetweenUpdates::kExtrapolate ? "extrapolate" : "hold";
 }
 
 }  // namespace fgs::evaluate

@@ -2,7 +2,8 @@
 /// The coupled FE + agent-based regeneration run: one iteration a day. Each FE update day the tissue
 /// of the lattice (10-day moving average of its rule-of-mixtures properties) becomes a poroelastic FE
 /// problem whose octahedral shear strain and fluid velocity give the stimulus S per element; the
-/// cells act on S until the next update; their matrix changes the properties.
+/// cells act on S, held or extrapolated until the next update (Fidelity::between_updates); their
+/// matrix changes the properties.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -49,6 +50,12 @@ struct RegenerationOptions {
   /// The first rule broken, if any (keys: the member names, nested ones dotted: "poro.max_iterations").
   core::Violation validate() const;
 };
+
+/// The stimulus of a day between FE updates under StimulusBetweenUpdates::kExtrapolate, per element:
+/// last + w (last - before), at least 0 (S is a sum of magnitudes), with w the days since the last
+/// update over the days between the last two.
+void extrapolate_stimulus(const std::vector<float>& last, const std::vector<float>& before, float w,
+                          std::vector<float>& out);
 
 /// Section planes of the tissue maps: x–z (normal y) and y–z (normal x).
 enum class SectionPlane : std::uint8_t { kXZ = 0, kYZ = 1 };
@@ -105,6 +112,8 @@ struct RegenerationState {
   std::vector<std::uint8_t> cells;                  ///< abm::RegenerationModel::save_state()
   std::vector<defect::ElementProperties> history;   ///< moving-average window, oldest first
   std::vector<float> stimulus;                      ///< per element (empty before the first update)
+  std::vector<float> previous_stimulus;             ///< of the update before (kExtrapolate; else empty)
+  int stimulus_day = 0, previous_stimulus_day = 0;  ///< the two updates' days
   std::vector<double> last_displacement_mm;         ///< warm start of the next FE solve
   std::vector<double> last_pressure_MPa;            ///< ... and its pore pressure (poroelastic; per element)
   bool have_last = false;

@@ -1082,6 +1082,10 @@ void PoroelasticSequence::set_warm_start(const PoroelasticSolution& solution) {
   S.built_iterations = -1;
 }
 
+const char* to_string(PoroTimeScheme scheme) {
+  return scheme == PoroTimeScheme::kBdf2 ? "bdf2" : "euler";
+}
+
 std::vector<double> ramp_step_ends(int steps, PoroTimeScheme scheme) {
   std::vector<double> h(std::size_t(std::max(steps, 0)), 1.0);
   if (scheme == PoroTimeScheme::kBdf2) {
@@ -1142,13 +1146,13 @@ PoroelasticSolution PoroelasticSequence::solve(const PoroelasticProblem& problem
   const bool have_last = !S.last.empty() && sized(S.last.back());
   const bool same_step = have_last && int(S.last.size()) == steps && sized(S.last.front());
   const bool two = same_step && int(S.before.size()) == steps && sized(S.before.front()) && sized(S.before.back());
-  const std::vector<double> ends = ramp_step_ends(steps, S.opt.time_scheme);
+  // Backward Euler's equal steps are computed as before the graded ones existed (the same bits).
+  const bool equal = S.opt.time_scheme == PoroTimeScheme::kBackwardEuler;
+  const std::vector<double> ends = equal ? std::vector<double>{} : ramp_step_ends(steps, S.opt.time_scheme);
   sol.status = core::SolveStatus::kConverged;
   std::vector<std::pair<std::vector<double>, std::vector<double>>> states;
   std::vector<double> gu, gp;
   for (int s = 1; s <= steps; ++s) {
-    // Equal steps are computed as before the graded ones existed (the same bits).
-    const bool equal = S.opt.time_scheme == PoroTimeScheme::kBackwardEuler;
     const double frac = equal ? double(s) / steps : ends[std::size_t(s)];
     const double dt = equal ? problem.ramp_time_s / steps
                             : problem.ramp_time_s * (ends[std::size_t(s)] - ends[std::size_t(s - 1)]);

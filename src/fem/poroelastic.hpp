@@ -101,6 +101,9 @@ enum class PoroTimeScheme {
   kBdf2,
 };
 
+/// "euler" or "bdf2" (the names the command line and run manifests use).
+const char* to_string(PoroTimeScheme scheme);
+
 /// Options of the poroelastic solve; validate() returns the first rule broken.
 struct PoroelasticOptions {
   double relative_tolerance = 1e-4;      ///< MINRES: preconditioned residual / preconditioned rhs (see above)

@@ -63,6 +63,8 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
   fd.first_fe_update_day = t.int_or("first_fe_update_day", fd.first_fe_update_day);
   if (t.has("stimulus"))
     fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
+  if (t.has("stimulus_between_updates"))
+    fd.between_updates = enum_from<evaluate::StimulusBetweenUpdates>(t, "stimulus_between_updates", {"hold", "extrapolate"});
   fail_on(t, fd.validate());
   if (auto rule = study::lattice_rule(f, defect); !rule.empty())
     t.fail("lattice_mm", format_number(fd.lattice_mm), rule);
@@ -260,6 +262,7 @@ nlohmann::json fidelity_json(const study::Fidelity& f) {
           {"lattice_mm", d.lattice_mm},               {"stress_element_mm", d.stress_mm()},
           {"fe_update_every_days", d.fe_update_every_days},
           {"first_fe_update_day", d.first_fe_update_day}, {"stimulus", evaluate::to_string(d.stimulus)},
+          {"stimulus_between_updates", evaluate::to_string(d.between_updates)},
           {"seeds", f.seeds}};
 }
 

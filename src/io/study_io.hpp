@@ -14,7 +14,8 @@
 ///   [[constraints]] name = registered objective, max and/or min
 ///   [fidelity]    horizon_days, fe_element_mm, lattice_mm, stress_element_mm (day-0 stress mesh,
 ///                 default fe_element_mm), fe_update_every_days,
-///                 first_fe_update_day, stimulus, seeds = [..] (objectives are means over seeds)
+///                 first_fe_update_day, stimulus, stimulus_between_updates (hold / extrapolate),
+///                 seeds = [..] (objectives are means over seeds)
 ///   [fidelity.final]  the same keys: the front is re-evaluated there (multi-fidelity; optional)
 ///   [search]      algorithm, local, max_evaluations, xtol_rel, initial_step, restarts, seed
 ///   [pareto]      method = epsilon | tchebycheff | weighted_sum, subproblems, chains, augmentation,

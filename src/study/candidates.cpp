@@ -114,6 +114,7 @@ std::string context_text(const Study& study, const Fidelity& f) {
       .add("stress_element_mm", d.stress_mm())
       .add("fe_update_every_days", d.fe_update_every_days)
       .add("first_fe_update_day", d.first_fe_update_day)
+      .add("between_updates", evaluate::to_string(d.between_updates))
       .add("stimulus", evaluate::to_string(d.stimulus));
   std::string seeds;
   for (auto s : f.seeds) seeds += std::to_string(s) + ",";

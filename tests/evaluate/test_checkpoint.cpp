@@ -23,6 +23,9 @@ RegenerationState sample_state() {
   p.filled_fraction = {1.0f, 1.0f};
   s.history = {p, p};
   s.stimulus = {0.5f, 3.5f};
+  s.previous_stimulus = {0.25f, 3.0f};
+  s.stimulus_day = 12;
+  s.previous_stimulus_day = 9;
   s.last_displacement_mm = {1e-3, -2e-3, 0.0};
   s.last_pressure_MPa = {0.25, -1e-3};
   s.have_last = true;
@@ -54,6 +57,9 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->history[1].youngs_MPa, s.history[1].youngs_MPa);
   EXPECT_EQ(back->history[1].grid.nx, 2);
   EXPECT_EQ(back->stimulus, s.stimulus);
+  EXPECT_EQ(back->previous_stimulus, s.previous_stimulus);
+  EXPECT_EQ(back->stimulus_day, 12);
+  EXPECT_EQ(back->previous_stimulus_day, 9);
   EXPECT_EQ(back->last_displacement_mm, s.last_displacement_mm);
   EXPECT_EQ(back->last_pressure_MPa, s.last_pressure_MPa);
   EXPECT_TRUE(back->have_last);
@@ -100,6 +106,8 @@ TEST(Checkpoint, DISABLED_WriteFuzzSeeds) {
   RegenerationState early = sample_state();
   early.history.resize(1);
   early.stimulus.clear();
+  early.previous_stimulus.clear();
+  early.stimulus_day = early.previous_stimulus_day = 0;
   early.have_last = false;
   early.run.snapshots.clear();
   const std::pair<const char*, const RegenerationState*> seeds[] = {

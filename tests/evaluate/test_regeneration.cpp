@@ -185,6 +185,48 @@ TEST(Regeneration, ResumedFromACheckpointGivesTheUninterruptedNumbers) {
     EXPECT_EQ(resumed.regional.bins[b].pore_sites, whole.regional.bins[b].pore_sites) << b;
 }
 
+TEST(Regeneration, ExtrapolatedStimulusIsTheLineThroughTwoUpdatesClampedAtZero) {
+  std::vector<float> out;
+  evaluate::extrapolate_stimulus({1.0f, 0.5f, 2.0f}, {0.5f, 1.0f, 2.0f}, 2.0f / 3.0f, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_FLOAT_EQ(out[0], 1.0f + 2.0f / 3.0f * 0.5f);
+  EXPECT_FLOAT_EQ(out[1], 0.5f - 2.0f / 3.0f * 0.5f);
+  EXPECT_FLOAT_EQ(out[2], 2.0f);
+  evaluate::extrapolate_stimulus({0.1f}, {1.0f}, 1.0f, out);
+  EXPECT_EQ(out[0], 0.0f);  // a falling S stops at zero
+}
+
+// The tiny run updates on days 3, 6 and 9: days 7 and 8 are the only ones with two updates behind
+// them, so the two rules agree up to day 6 (in this tiny run the cells do not react to the
+// difference on days 7-8 either). A checkpoint after day 7 must carry both updates, or the resumed
+// day 8 would act on the held stimulus.
+TEST(Regeneration, ExtrapolatedStimulusNeedsTwoUpdatesAndSurvivesAResume) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  auto hold = tiny_options(3);
+  hold.fidelity.between_updates = evaluate::StimulusBetweenUpdates::kHold;
+  const auto held = evaluate::run_regeneration(c, hold);
+  auto options = tiny_options(3);
+  options.fidelity.between_updates = evaluate::StimulusBetweenUpdates::kExtrapolate;
+  std::vector<evaluate::RegenerationState> saved;
+  evaluate::CheckpointHooks save;
+  save.every_days = 7;
+  save.save = [&](const evaluate::RegenerationState& s) { saved.push_back(s); };
+  const auto whole = evaluate::run_regeneration(c, options, {}, save);
+  ASSERT_EQ(whole.days.size(), held.days.size());
+  for (int d = 0; d <= 6; ++d) EXPECT_EQ(whole.days[std::size_t(d)].cells, held.days[std::size_t(d)].cells) << d;
+  ASSERT_EQ(saved.size(), 1u);
+  EXPECT_EQ(saved[0].stimulus_day, 6);
+  EXPECT_EQ(saved[0].previous_stimulus_day, 3);
+  EXPECT_EQ(saved[0].previous_stimulus.size(), saved[0].stimulus.size());
+  evaluate::CheckpointHooks resume;
+  resume.resume = &saved[0];
+  const auto resumed = evaluate::run_regeneration(c, options, {}, resume);
+  ASSERT_EQ(resumed.days.size(), whole.days.size());
+  for (std::size_t d = 0; d < whole.days.size(); ++d) EXPECT_EQ(resumed.days[d].cells, whole.days[d].cells) << d;
+  EXPECT_EQ(resumed.evaluation.ingrowth_percent, whole.evaluation.ingrowth_percent);
+}
+
 TEST(Regeneration, TissuePropertiesUpdatedByElementEqualAFullAverage) {
   const auto& c = tiny_case();
   ASSERT_TRUE(c.feasible);

@@ -58,6 +58,7 @@ inline evaluate::RegenerationOptions tiny_options(std::uint64_t seed) {
   o.fidelity.horizon_days = 9;
   o.fidelity.fe_element_mm = 1.0;
   o.fidelity.first_fe_update_day = 3;
+  o.fidelity.fe_update_every_days = 3;
   o.fidelity.seed = seed;
   o.snapshot_days = {0, 9};
   // The iterative poroelastic solver of full-size runs (its result depends on the warm start, which

@@ -121,6 +121,13 @@ TEST(PoroelasticTerzaghi, PressureProfileAndConsolidationMatchSeries) {
   std::printf("[ measured ] Terzaghi: max |p/p0 - series| %.4f, max relative error of U %.4f\n", worst_p, worst_u);
 }
 
+// Largest |a - b| over the elements, relative to the load's initial pressure p0.
+double max_pressure_difference(const std::vector<double>& a, const std::vector<double>& b, double p0) {
+  double worst = 0.0;
+  for (std::size_t e = 0; e < a.size(); ++e) worst = std::max(worst, std::abs(a[e] - b[e]) / p0);
+  return worst;
+}
+
 // The regeneration loop ramps its load over 1 s in a few steps and reads the stimulus at the end,
 // so the time discretisation's error is part of the stimulus. On a Terzaghi column ramped over a
 // fifth of its consolidation time, the end-of-ramp pressure converges at first order with backward
@@ -139,10 +146,7 @@ TEST(PoroelasticTimeScheme, Bdf2ConvergesAtSecondOrderOnARampedColumn) {
   };
   const auto reference = end_of_ramp(fem::PoroTimeScheme::kBdf2, 2048);
   auto error = [&](fem::PoroTimeScheme scheme, int steps) {
-    const auto p = end_of_ramp(scheme, steps);
-    double worst = 0.0;
-    for (std::size_t e = 0; e < p.size(); ++e) worst = std::max(worst, std::abs(p[e] - reference[e]) / tz.p0);
-    return worst;
+    return max_pressure_difference(end_of_ramp(scheme, steps), reference, tz.p0);
   };
   using fem::PoroTimeScheme;
   const double be4 = error(PoroTimeScheme::kBackwardEuler, 4), be8 = error(PoroTimeScheme::kBackwardEuler, 8),
@@ -186,10 +190,7 @@ TEST(PoroelasticTimeScheme, GradedBdf2RampIsSecondOrderWithOneMatrix) {
   using fem::PoroTimeScheme;
   const auto reference = end_of_ramp(PoroTimeScheme::kBdf2, 2048, PoroLinearSolver::kDirect, nullptr);
   auto error = [&](PoroTimeScheme scheme, int steps) {
-    const auto p = end_of_ramp(scheme, steps, PoroLinearSolver::kDirect, nullptr);
-    double worst = 0.0;
-    for (std::size_t e = 0; e < p.size(); ++e) worst = std::max(worst, std::abs(p[e] - reference[e]) / tz.p0);
-    return worst;
+    return max_pressure_difference(end_of_ramp(scheme, steps, PoroLinearSolver::kDirect, nullptr), reference, tz.p0);
   };
   const double be2 = error(PoroTimeScheme::kBackwardEuler, 2), bdf2 = error(PoroTimeScheme::kBdf2, 2);
   const double bdf8 = error(PoroTimeScheme::kBdf2, 8), bdf16 = error(PoroTimeScheme::kBdf2, 16);
