@@ -26,16 +26,16 @@
 #          150 with both schemes at 2 steps and BDF2 at 4, the other five paper designs to day 150
 #          on the default; writes ramp_scheme_ingrowth.csv and ramp_scheme_bands.csv (~40 minutes).
 #
-#   between the stimulus on the days between FE updates: held (the model before 2026.12.25-3) or
-#          extrapolated along the last two updates, every 3 and every 6 days, day 60 on the six
-#          designs; every day (the paper), held every 3 days and extrapolated every 6 to day 150 on
-#          the six; writes between_updates_ingrowth.csv (~65 minutes, the every-day runs 50 of them).
+#   between the stimulus on the days between FE updates, held (the default) or extrapolated along
+#          the last two updates: held every 6 days to day 60, and to day 150 every day (the paper),
+#          held every 3 days, extrapolated every 3 and every 6 days, on the six designs; writes
+#          between_updates_ingrowth.csv (~60 minutes, the every-day runs 30 of them).
 #
 #   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
-# run uses 2 threads; all steps take roughly 6-7 hours on 2 idle cores (tornado150 ~1.7 h, tornado
+# run uses 2 threads; all steps take roughly 7-8 hours on 2 idle cores (tornado150 ~1.7 h, tornado
 # ~1.1 h, fine ~1 h; the sum of the per-step estimates above).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -129,11 +129,9 @@ ramp() {
 between() {  # every flag explicit, so that the runs do not depend on the defaults of the day
   local dirs=()
   for d in $SIX; do
-    for v in hold:6 extrapolate:3; do
-      run "between_${v/:/_}/$d" "$d" 60 "$DEFECT" --between-updates "${v%:*}" --fe-every-days "${v#*:}"
-      dirs+=("$S/between_${v/:/_}/$d")
-    done
-    for v in hold:3 extrapolate:6 hold:1; do
+    run "between_hold_6/$d" "$d" 60 "$DEFECT" --between-updates hold --fe-every-days 6
+    dirs+=("$S/between_hold_6/$d")
+    for v in hold:1 hold:3 extrapolate:3 extrapolate:6; do
       run "between_${v/:/_}_d150/$d" "$d" 150 "$DEFECT" --between-updates "${v%:*}" --fe-every-days "${v#*:}"
       dirs+=("$S/between_${v/:/_}_d150/$d")
     done

@@ -49,7 +49,13 @@ struct Fidelity {
   double stress_element_mm = 0.0;
   int fe_update_every_days = 3;  ///< FE re-solved every N days ...
   int first_fe_update_day = 6;   ///< ... from this day on
-  StimulusBetweenUpdates between_updates = StimulusBetweenUpdates::kHold;  ///< S on the days between
+  /// S on the days between. The paper solves the FE model every iteration (day); the public code
+  /// every 3rd day, holding S, which lags the stimulus behind the tissue. Against an update every
+  /// day, on the six paper designs: holding S every 3 days puts day-60 ingrowth up to 0.90 points
+  /// high (axial Type 2; mean |difference| 0.26), extrapolating it up to 0.26 (mean 0.07); at day
+  /// 150, 0.04-1.08 (mean 0.52) against 0.07-1.28 (mean 0.37; radial uniform 1.28 low), at the same
+  /// cost (results/paper/README.md, "The stimulus between FE updates").
+  StimulusBetweenUpdates between_updates = StimulusBetweenUpdates::kExtrapolate;
   std::uint64_t seed = 1;        ///< ABM random seed
   StimulusModel stimulus = StimulusModel::kPoroelastic;  ///< FE model of the mechanical stimulus
 

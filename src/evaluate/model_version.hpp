@@ -4,6 +4,6 @@
 /// evaluation's numbers for the same inputs and seed (a rule, a default, a solver tolerance, the mesh).
 namespace fgs::evaluate {
 
-inline constexpr const char* kModelVersion = "2026.12.25-2";
+inline constexpr const char* kModelVersion = "2026.12.25-3";
 
 }  // namespace fgs::evaluate
