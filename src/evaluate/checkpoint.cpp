@@ -10,7 +10,8 @@ namespace fgs::evaluate {
 namespace {
 
 // Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
-// records (RegionalSeries). Older files are ignored (a fresh start).
+// records (RegionalSeries). Version 7: + the previous update's stimulus and both updates' days
+// (StimulusBetweenUpdates::kExtrapolate). Older files are ignored (a fresh start).
 constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '7'};
 
 class Writer {
