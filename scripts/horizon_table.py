@@ -151,6 +151,8 @@ def paper_ingrowth(name):
 def cmd_ingrowth(args):
     days = [30, 60, 90, 120, 150]
     header = ["design"] + [f"d{d}" for d in days] + ["immature d150", "paper d30-d150"]
+    if args.solves:
+        header.append("fe_solves")
     rows = []
     for d in args.dirs:
         ev = read_json(os.path.join(d, "evaluation.json"))
@@ -165,7 +167,8 @@ def cmd_ingrowth(args):
         paper_s = ("3–4 / " + " / ".join(fmt(p, 0) for p in paper[1:])) if paper else "radial: close to each other"
         nd = args.digits
         rows.append([name] + [fmt(ts[day]["ingrowth_percent"], nd) if day in ts else "-" for day in days] +
-                    [fmt(ts[150]["immature_percent"], nd) if 150 in ts else "-", paper_s])
+                    [fmt(ts[150]["immature_percent"], nd) if 150 in ts else "-", paper_s] +
+                    ([str(ev["fe_solves"])] if args.solves else []))
     print(md_table(header, rows))
     write_csv(args.csv, header, rows)
 
@@ -441,6 +444,7 @@ def main():
         p.add_argument("--csv", default="")
         if name == "ingrowth":
             p.add_argument("--digits", type=int, default=1, help="decimals of the ingrowth values")
+            p.add_argument("--solves", action="store_true", help="add each run's FE solves (evaluation.json)")
         if name == "bands":
             p.add_argument("--windows", default="6-30,31-60,61-90,91-150")
         if name == "horizon":

@@ -26,16 +26,20 @@
 #          150 with both schemes at 2 steps and BDF2 at 4, the other five paper designs to day 150
 #          on the default; writes ramp_scheme_ingrowth.csv and ramp_scheme_bands.csv (~40 minutes).
 #
-#   between the stimulus on the days between FE updates, held (the default) or extrapolated along
-#          the last two updates: held every 6 days to day 60, and to day 150 every day (the paper),
-#          held every 3 days, extrapolated every 3 and every 6 days, on the six designs; writes
-#          between_updates_ingrowth.csv (~60 minutes, the every-day runs 30 of them).
+#   between the stimulus on the days between FE updates, extrapolated along the last two updates
+#          (the default since model 2026.12.25-3) or held: held every 6 days to day 60, and to day
+#          150 every day (the paper), held every 3 days, extrapolated every 3 and every 6 days, on
+#          the six designs; writes between_updates_ingrowth.csv (~60 minutes, the every-day runs 30
+#          of them).
+#   adaptive the adaptive FE interval (--fe-tolerance 0.02 and 0.01, at most 9 days, extrapolated)
+#          to day 150 on the six designs; writes adaptive_fe_interval_ingrowth.csv with each run's
+#          FE solves, to hold against between_updates_ingrowth.csv (~25 minutes).
 #
-#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|tables]...   # default: all; finished runs are skipped
+#   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|adaptive|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
-# run uses 2 threads; all steps take roughly 7-8 hours on 2 idle cores (tornado150 ~1.7 h, tornado
+# run uses 2 threads; all steps take roughly 7.5-8.5 hours on 2 idle cores (tornado150 ~1.7 h, tornado
 # ~1.1 h, fine ~1 h; the sum of the per-step estimates above).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -137,6 +141,19 @@ between() {  # every flag explicit, so that the runs do not depend on the defaul
     done
   done
   python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --digits 2 --csv results/paper/between_updates_ingrowth.csv
+}
+
+adaptive() {
+  local dirs=()
+  for d in $SIX; do
+    for t in 0.02 0.01; do
+      run "adaptive_${t}_d150/$d" "$d" 150 "$DEFECT" --between-updates extrapolate --fe-every-days 3 \
+        --fe-tolerance "$t" --fe-max-days 9
+      dirs+=("$S/adaptive_${t}_d150/$d")
+    done
+  done
+  python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --digits 2 --solves \
+    --csv results/paper/adaptive_fe_interval_ingrowth.csv
 }
 
 seeds() {
@@ -313,10 +330,10 @@ tables() {
   fi
 }
 
-[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon ramp between tables
+[ $# -gt 0 ] || set -- cells fe seeds grading tornado tornado150 fine horizon ramp between adaptive tables
 for step in "$@"; do
   case $step in
-    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|tables) "$step" ;;
-    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, ramp, between, tables)" >&2; exit 2 ;;
+    cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|adaptive|tables) "$step" ;;
+    *) echo "unknown step $step (cells, fe, seeds, grading, tornado, tornado150, fine, horizon, ramp, between, adaptive, tables)" >&2; exit 2 ;;
   esac
 done

@@ -48,6 +48,8 @@ struct EvaluateOptions {
   double element_mm = evaluate::Fidelity{}.fe_element_mm;
   int fe_every_days = evaluate::Fidelity{}.fe_update_every_days;
   int first_fe_day = evaluate::Fidelity{}.first_fe_update_day;
+  double fe_tolerance = evaluate::Fidelity{}.fe_update_tolerance;
+  int fe_max_days = evaluate::Fidelity{}.fe_update_max_days;
   std::string between_updates = evaluate::to_string(evaluate::Fidelity{}.between_updates);
   int ramp_steps = evaluate::RegenerationOptions{}.ramp_steps;
   std::string ramp_scheme = fem::to_string(evaluate::RegenerationOptions{}.poro.time_scheme);
@@ -170,6 +172,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   ro.fidelity.lattice_mm = spec.mesh.lattice_mm;
   ro.fidelity.fe_update_every_days = opt.fe_every_days;
   ro.fidelity.first_fe_update_day = opt.first_fe_day;
+  ro.fidelity.fe_update_tolerance = opt.fe_tolerance;
+  ro.fidelity.fe_update_max_days = opt.fe_max_days;
   ro.fidelity.between_updates = opt.between_updates == evaluate::to_string(evaluate::StimulusBetweenUpdates::kExtrapolate)
                                     ? evaluate::StimulusBetweenUpdates::kExtrapolate
                                     : evaluate::StimulusBetweenUpdates::kHold;
@@ -189,6 +193,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                                 {"fe_element_mm", "--element-mm"},
                                 {"fe_update_every_days", "--fe-every-days"},
                                 {"first_fe_update_day", "--first-fe-day"},
+                                {"fe_update_tolerance", "--fe-tolerance"},
+                                {"fe_update_max_days", "--fe-max-days"},
                                 {"ramp_steps", "--ramp-steps"}});
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
@@ -214,7 +220,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
   std::ostringstream key_text;
   key_text << evaluate::kModelVersion << '|' << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
-           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.between_updates << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
+           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.fe_tolerance << '|' << opt.fe_max_days << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.between_updates << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
@@ -273,7 +279,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                     "pore_fibrous", "pore_cartilage", "pore_immature_bone", "pore_mature_bone", "fe_update",
                     "scaffold_peak_von_mises_MPa", "scaffold_p99_von_mises_MPa", "mean_stimulus_pores", "pore_band_resorption",
                     "pore_band_mature_bone", "pore_band_immature_bone", "pore_band_cartilage",
-                    "pore_band_fibrous", "front_depth_distal_mm", "front_depth_proximal_mm"});
+                    "pore_band_fibrous", "front_depth_distal_mm", "front_depth_proximal_mm",
+                    "stimulus_band_error"});
   for (std::size_t r = 0; r < runs.size(); ++r)
     for (std::size_t i = 0; i < runs[r].days.size(); ++i) {
       const auto& d = runs[r].days[i];
@@ -286,7 +293,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                   d.pore_band_fractions[0], d.pore_band_fractions[1], d.pore_band_fractions[2],
                   d.pore_band_fractions[3], d.pore_band_fractions[4],
                   reg.front_depth_mm(i, evaluate::RegionKind::kDistal),
-                  reg.front_depth_mm(i, evaluate::RegionKind::kProximal)});
+                  reg.front_depth_mm(i, evaluate::RegionKind::kProximal), d.band_error});
     }
   run.write("timeseries.csv", ts.str());
   // Where bone grows, in long format (one row per day, replicate and region): the number of bins
@@ -384,6 +391,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   run.write_manifest("evaluate", {{"design", common.input}, {"defect", opt.defect}, {"days", opt.days},
                                   {"replicates", opt.replicates}, {"element_mm", opt.element_mm},
                                   {"fe_every_days", opt.fe_every_days}, {"first_fe_day", opt.first_fe_day},
+                                  {"fe_tolerance", opt.fe_tolerance}, {"fe_max_days", opt.fe_max_days},
                                   {"ramp_steps", opt.ramp_steps}, {"ramp_scheme", opt.ramp_scheme},
                                   {"stimulus_between_updates", opt.between_updates},
                                   {"seed", common.seed}, {"threads", common.threads}});
@@ -410,6 +418,10 @@ const bool registered = register_command(
        app.add_option("--fe-every-days", opt->fe_every_days, "days between FE updates (the paper: 1; the group's public code: 3)")
            ->capture_default_str();
        app.add_option("--first-fe-day", opt->first_fe_day, "day of the first FE update")->capture_default_str();
+       app.add_option("--fe-tolerance", opt->fe_tolerance,
+                      "adaptive FE interval: the band error to hold (fraction of pore sites in a wrong stimulus band; 0: every --fe-every-days)")
+           ->check(finite_number("--fe-tolerance"))->capture_default_str();
+       app.add_option("--fe-max-days", opt->fe_max_days, "longest adaptive FE interval [days]")->capture_default_str();
        app.add_option("--between-updates", opt->between_updates,
                       "stimulus between FE updates: hold (the last update's) or extrapolate (along the last two updates)")
            ->check(one_of("--between-updates", {evaluate::to_string(evaluate::StimulusBetweenUpdates::kHold),

@@ -11,8 +11,9 @@ namespace {
 
 // Version 3: the cells in abm::RegenerationModel's compact state. Version 4: + the regional ingrowth
 // records (RegionalSeries). Version 7: + the previous update's stimulus and both updates' days
-// (StimulusBetweenUpdates::kExtrapolate). Older files are ignored (a fresh start).
-constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '7'};
+// (StimulusBetweenUpdates::kExtrapolate). Version 8: + the next FE update's day (adaptive intervals)
+// and the days' band errors. Older files are ignored (a fresh start).
+constexpr char kMagic[8] = {'F', 'G', 'S', 'C', 'K', 'P', 'T', '8'};
 
 class Writer {
  public:
@@ -105,6 +106,7 @@ std::string encode_checkpoint(const RegenerationState& s, const std::string& key
   w.vec(s.previous_stimulus);
   w.pod(std::int32_t(s.stimulus_day));
   w.pod(std::int32_t(s.previous_stimulus_day));
+  w.pod(std::int32_t(s.next_fe_day));
   w.vec(s.last_displacement_mm);
   w.vec(s.last_pressure_MPa);
   w.pod(std::uint8_t(s.have_last));
@@ -157,6 +159,8 @@ std::optional<RegenerationState> decode_checkpoint(const std::string& bytes, con
     if (!s.previous_stimulus.empty() &&
         (s.previous_stimulus.size() != s.stimulus.size() || s.previous_stimulus_day >= s.stimulus_day))
       return std::nullopt;
+    s.next_fe_day = r.pod<std::int32_t>();
+    if (!s.stimulus.empty() && s.next_fe_day <= s.stimulus_day) return std::nullopt;
     s.last_displacement_mm = r.vec<double>();
     s.last_pressure_MPa = r.vec<double>();
     s.have_last = r.pod<std::uint8_t>() != 0;

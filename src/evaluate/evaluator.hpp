@@ -56,13 +56,21 @@ struct Fidelity {
   /// 150, 0.04-1.08 (mean 0.52) against 0.07-1.28 (mean 0.37; radial uniform 1.28 low), at the same
   /// cost (results/paper/README.md, "The stimulus between FE updates").
   StimulusBetweenUpdates between_updates = StimulusBetweenUpdates::kExtrapolate;
+  /// Adaptive FE interval (0: off, every fe_update_every_days). Each update measures the band error
+  /// of the days before it: the fraction of pore sites whose stimulus band differs between the new S
+  /// and the S the rule above gave the cells (evaluate::band_error). The next interval is the last
+  /// one scaled to bring that error to this tolerance (evaluate::next_fe_interval), in
+  /// [1, fe_update_max_days]; the first interval is fe_update_every_days.
+  double fe_update_tolerance = 0.0;
+  int fe_update_max_days = 9;    ///< longest adaptive interval [days]
   std::uint64_t seed = 1;        ///< ABM random seed
   StimulusModel stimulus = StimulusModel::kPoroelastic;  ///< FE model of the mechanical stimulus
 
   static constexpr int kMaxHorizonDays = 2000;
   /// The first rule broken (the one owner of these ranges): horizon in [0, kMaxHorizonDays],
   /// lattice_mm > 0, fe_element_mm >= lattice_mm, stress_element_mm 0 or >= lattice_mm, FE updates
-  /// every >= 1 day from day >= 1. That the
+  /// every >= 1 day from day >= 1, fe_update_tolerance in [0, 1), fe_update_max_days >=
+  /// fe_update_every_days. That the
   /// element tiles a defect's lattice is defect::element_factor's rule.
   core::Violation validate() const;
   /// The element edge of the day-0 stress analysis [mm].

@@ -151,6 +151,22 @@ void extrapolate_stimulus(const std::vector<float>& last, const std::vector<floa
   for (std::size_t e = 0; e < last.size(); ++e) out[e] = std::max(0.0f, last[e] + w * (last[e] - before[e]));
 }
 
+double band_error(const std::vector<float>& predicted, const std::vector<float>& actual,
+                  const std::vector<float>& pore_fraction) {
+  double wrong = 0, total = 0;
+  for (std::size_t e = 0; e < actual.size(); ++e) {
+    if (pore_fraction[e] <= 0) continue;
+    total += pore_fraction[e];
+    if (abm::phenotype_for(predicted[e]) != abm::phenotype_for(actual[e])) wrong += pore_fraction[e];
+  }
+  return total > 0 ? wrong / total : 0.0;
+}
+
+int next_fe_interval(int last_days, double error, double tolerance, int order, int max_days) {
+  const double scale = error > 0 ? std::min(2.0, std::pow(tolerance / error, 1.0 / order)) : 2.0;
+  return std::clamp(int(std::floor(last_days * scale)), 1, max_days);
+}
+
 core::Violation Fidelity::validate() const {
   auto bad = [](const char* key, double v, std::string rule) {
     return core::Violation{key, core::format_number(v), std::move(rule)};
@@ -163,6 +179,11 @@ core::Violation Fidelity::validate() const {
     return bad("stress_element_mm", stress_element_mm, "must be 0 (fe_element_mm) or >= lattice_mm");
   if (fe_update_every_days < 1) return bad("fe_update_every_days", fe_update_every_days, "must be >= 1");
   if (first_fe_update_day < 1) return bad("first_fe_update_day", first_fe_update_day, "must be >= 1");
+  if (!(fe_update_tolerance >= 0 && fe_update_tolerance < 1))
+    return bad("fe_update_tolerance", fe_update_tolerance, "must be in [0, 1) (0: a fixed interval)");
+  if (fe_update_max_days < fe_update_every_days)
+    return bad("fe_update_max_days", fe_update_max_days,
+               "must be >= fe_update_every_days (" + std::to_string(fe_update_every_days) + ")");
   return {};
 }
 
@@ -331,7 +352,15 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   // The update before it and the two updates' days (kExtrapolate); previous_stimulus empty until then.
   std::vector<float> previous_stimulus;
   int stimulus_day = 0, previous_stimulus_day = 0;
+  int next_fe_day = fid.first_fe_update_day;
   std::vector<float> applied;   // what the cells act on today
+  // What the between-updates rule gives the cells on `day` from the updates so far.
+  auto between = [&](int day) -> const std::vector<float>& {
+    if (fid.between_updates != StimulusBetweenUpdates::kExtrapolate || previous_stimulus.empty()) return stimulus;
+    extrapolate_stimulus(stimulus, previous_stimulus,
+                         float(day - stimulus_day) / float(stimulus_day - previous_stimulus_day), applied);
+    return applied;
+  };
   fem::PoroelasticSolution last;
   bool have_last = false;
   // The poroelastic updates: one grid, slowly changing properties (PoroelasticReuse).
@@ -350,6 +379,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     previous_stimulus = r->previous_stimulus;
     stimulus_day = r->stimulus_day;
     previous_stimulus_day = r->previous_stimulus_day;
+    next_fe_day = r->next_fe_day;
     // The iterative solves stop at a tolerance, so their result depends on the warm start: restore it
     // whole, or a resumed run would part from the uninterrupted one at the next update.
     last.displacement_mm = r->last_displacement_mm;
@@ -378,6 +408,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
     st.previous_stimulus = previous_stimulus;
     st.stimulus_day = stimulus_day;
     st.previous_stimulus_day = previous_stimulus_day;
+    st.next_fe_day = next_fe_day;
     st.last_displacement_mm = last.displacement_mm;
     st.last_pressure_MPa = last.pressure_MPa;
     st.have_last = have_last;
@@ -387,9 +418,9 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
 
   for (int day = first_day; day <= fid.horizon_days; ++day) {
     // 1. FE update: moving-average properties -> poroelastic solve -> stimulus.
-    bool fe_update = day >= fid.first_fe_update_day && (day - fid.first_fe_update_day) % fid.fe_update_every_days == 0;
+    const bool fe_update = day >= next_fe_day;
     defect::StressReport update_report;
-    double mean_s = 0;
+    double mean_s = 0, error = 0;
     std::array<double, 5> bands{};
     if (fe_update) {
       t0 = Clock::now();
@@ -421,23 +452,33 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
         displacement = sol.displacement_mm;
         last.displacement_mm = sol.displacement_mm;
       }
+      std::vector<float> fresh(gamma.size());
+      double sum = 0, n = 0;
+      bands.fill(0.0);
+      for (std::size_t e = 0; e < fresh.size(); ++e) {
+        fresh[e] = float(abm::stimulus(gamma[e], velocity[e]));
+        if (pore_fraction[e] > 0) {
+          sum += fresh[e], n += 1;
+          bands[std::size_t(abm::phenotype_for(fresh[e]))] += 1;
+        }
+      }
+      mean_s = n > 0 ? sum / n : 0;
+      for (double& b : bands) b = n > 0 ? b / n : 0;
+      int interval = fid.fe_update_every_days;
+      if (!stimulus.empty()) {
+        const bool extrapolated = fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !previous_stimulus.empty();
+        error = band_error(between(day), fresh, pore_fraction);
+        if (fid.fe_update_tolerance > 0)
+          interval = next_fe_interval(day - stimulus_day, error, fid.fe_update_tolerance, extrapolated ? 2 : 1,
+                                      fid.fe_update_max_days);
+      }
+      next_fe_day = day + interval;
       if (fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !stimulus.empty()) {
         previous_stimulus.swap(stimulus);
         previous_stimulus_day = stimulus_day;
       }
       stimulus_day = day;
-      stimulus.resize(gamma.size());
-      double sum = 0, n = 0;
-      bands.fill(0.0);
-      for (std::size_t e = 0; e < stimulus.size(); ++e) {
-        stimulus[e] = float(abm::stimulus(gamma[e], velocity[e]));
-        if (pore_fraction[e] > 0) {
-          sum += stimulus[e], n += 1;
-          bands[std::size_t(abm::phenotype_for(stimulus[e]))] += 1;
-        }
-      }
-      mean_s = n > 0 ? sum / n : 0;
-      for (double& b : bands) b = n > 0 ? b / n : 0;
+      stimulus.swap(fresh);
       const auto vm = scaffold_von_mises(solid, displacement, model.spec.materials.titanium, scaffold_fraction);
       update_report = defect::scaffold_stress_report(solid.grid, vm, scaffold_fraction);
       have_last = true;
@@ -447,13 +488,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
 
     // 2. The cells' day, then the new matrix into the property history.
     t0 = Clock::now();
-    const std::vector<float>* today = &stimulus;
-    if (fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !fe_update && !previous_stimulus.empty()) {
-      extrapolate_stimulus(stimulus, previous_stimulus,
-                           float(day - stimulus_day) / float(stimulus_day - previous_stimulus_day), applied);
-      today = &applied;
-    }
-    cells.step(day, *today);
+    cells.step(day, fe_update ? stimulus : between(day));
     history.push_back(day == first_day ? tissue_props.reset(cells) : tissue_props.update(cells));
     while (int(history.size()) > opt.moving_average_days) history.pop_front();
     record(day);
@@ -465,6 +500,7 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       run.days.back().p99_von_mises_MPa = update_report.p99_MPa;
       run.days.back().mean_stimulus_pores = mean_s;
       run.days.back().pore_band_fractions = bands;
+      run.days.back().band_error = error;
     }
     if (checkpoints.lattice)
       for (int d : checkpoints.lattice_days)

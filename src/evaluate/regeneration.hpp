@@ -57,6 +57,20 @@ struct RegenerationOptions {
 void extrapolate_stimulus(const std::vector<float>& last, const std::vector<float>& before, float w,
                           std::vector<float>& out);
 
+/// Fidelity::fe_update_tolerance's error measure: the fraction of pore sites whose stimulus band
+/// (abm::phenotype_for) differs between `predicted` and `actual`, each element weighted by its
+/// pore-site fraction (0 where no element holds pore sites).
+double band_error(const std::vector<float>& predicted, const std::vector<float>& actual,
+                  const std::vector<float>& pore_fraction);
+
+/// The days to the next FE update under Fidelity::fe_update_tolerance, after an interval of
+/// `last_days` that left `error` (band_error) against `tolerance`. The error of a stimulus
+/// extrapolated along two updates grows as the interval squared (order 2), of a held one linearly
+/// (order 1), so the interval is scaled by (tolerance / error)^(1/order); by at most 2 up (the
+/// usual step-size control bound: one quiet interval says little about the next), floored to whole
+/// days, in [1, max_days].
+int next_fe_interval(int last_days, double error, double tolerance, int order, int max_days);
+
 /// Section planes of the tissue maps: x–z (normal y) and y–z (normal x).
 enum class SectionPlane : std::uint8_t { kXZ = 0, kYZ = 1 };
 
@@ -87,6 +101,9 @@ struct DayRecord {
   /// Fraction of the elements with pore sites in each stimulus band (abm::Phenotype order:
   /// resorption, mature bone, immature bone, cartilage, fibrous), at FE updates.
   std::array<double, 5> pore_band_fractions{};
+  /// band_error of the S the between-updates rule would have given the cells today against this
+  /// update's (FE updates after the first; else 0).
+  double band_error = 0;
 };
 
 struct RegenerationRun {
@@ -114,6 +131,7 @@ struct RegenerationState {
   std::vector<float> stimulus;                      ///< per element (empty before the first update)
   std::vector<float> previous_stimulus;             ///< of the update before (kExtrapolate; else empty)
   int stimulus_day = 0, previous_stimulus_day = 0;  ///< the two updates' days
+  int next_fe_day = 0;                              ///< day of the next FE update
   std::vector<double> last_displacement_mm;         ///< warm start of the next FE solve
   std::vector<double> last_pressure_MPa;            ///< ... and its pore pressure (poroelastic; per element)
   bool have_last = false;

@@ -61,6 +61,8 @@ study::Fidelity read_fidelity(const StrictTable& t, const defect::DefectSpec& de
   fd.stress_element_mm = t.number_or("stress_element_mm", fd.stress_element_mm);
   fd.fe_update_every_days = t.int_or("fe_update_every_days", fd.fe_update_every_days);
   fd.first_fe_update_day = t.int_or("first_fe_update_day", fd.first_fe_update_day);
+  fd.fe_update_tolerance = t.number_or("fe_update_tolerance", fd.fe_update_tolerance);
+  fd.fe_update_max_days = t.int_or("fe_update_max_days", fd.fe_update_max_days);
   if (t.has("stimulus"))
     fd.stimulus = enum_from<evaluate::StimulusModel>(t, "stimulus", {"poroelastic", "elastic"});
   if (t.has("stimulus_between_updates"))
@@ -263,6 +265,8 @@ nlohmann::json fidelity_json(const study::Fidelity& f) {
           {"fe_update_every_days", d.fe_update_every_days},
           {"first_fe_update_day", d.first_fe_update_day}, {"stimulus", evaluate::to_string(d.stimulus)},
           {"stimulus_between_updates", evaluate::to_string(d.between_updates)},
+          {"fe_update_tolerance", d.fe_update_tolerance},
+          {"fe_update_max_days", d.fe_update_max_days},
           {"seeds", f.seeds}};
 }
 

@@ -15,6 +15,7 @@
 ///   [fidelity]    horizon_days, fe_element_mm, lattice_mm, stress_element_mm (day-0 stress mesh,
 ///                 default fe_element_mm), fe_update_every_days,
 ///                 first_fe_update_day, stimulus, stimulus_between_updates (hold / extrapolate),
+///                 fe_update_tolerance (adaptive FE interval; 0: off), fe_update_max_days,
 ///                 seeds = [..] (objectives are means over seeds)
 ///   [fidelity.final]  the same keys: the front is re-evaluated there (multi-fidelity; optional)
 ///   [search]      algorithm, local, max_evaluations, xtol_rel, initial_step, restarts, seed

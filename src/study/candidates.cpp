@@ -116,6 +116,9 @@ std::string context_text(const Study& study, const Fidelity& f) {
       .add("first_fe_update_day", d.first_fe_update_day)
       .add("between_updates", evaluate::to_string(d.between_updates))
       .add("stimulus", evaluate::to_string(d.stimulus));
+  // Only when on: a fixed-interval study keeps the cache lines it had before the option existed.
+  if (d.fe_update_tolerance > 0)
+    t.add("fe_update_tolerance", d.fe_update_tolerance).add("fe_update_max_days", d.fe_update_max_days);
   std::string seeds;
   for (auto s : f.seeds) seeds += std::to_string(s) + ",";
   t.add("seeds", seeds.c_str());

@@ -26,6 +26,7 @@ RegenerationState sample_state() {
   s.previous_stimulus = {0.25f, 3.0f};
   s.stimulus_day = 12;
   s.previous_stimulus_day = 9;
+  s.next_fe_day = 17;
   s.last_displacement_mm = {1e-3, -2e-3, 0.0};
   s.last_pressure_MPa = {0.25, -1e-3};
   s.have_last = true;
@@ -36,6 +37,7 @@ RegenerationState sample_state() {
   s.run.days[2].day = 2;
   s.run.days[2].cells[1] = 77;
   s.run.days[2].pore_band_fractions[1] = 0.25;
+  s.run.days[2].band_error = 0.0625;
   s.run.snapshots.push_back({0, fgs::evaluate::SectionPlane::kYZ, 1.75, 2, 1, {3, 4}});
   s.run.fe_solves = 4;
   s.run.seeded.marrow_cells = 123;
@@ -60,6 +62,7 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->previous_stimulus, s.previous_stimulus);
   EXPECT_EQ(back->stimulus_day, 12);
   EXPECT_EQ(back->previous_stimulus_day, 9);
+  EXPECT_EQ(back->next_fe_day, 17);
   EXPECT_EQ(back->last_displacement_mm, s.last_displacement_mm);
   EXPECT_EQ(back->last_pressure_MPa, s.last_pressure_MPa);
   EXPECT_TRUE(back->have_last);
@@ -67,6 +70,7 @@ TEST(Checkpoint, RoundTripsTheWholeState) {
   EXPECT_EQ(back->run.evaluation.peak_von_mises_MPa, 123.5);
   EXPECT_EQ(back->run.days[2].cells[1], 77u);
   EXPECT_EQ(back->run.days[2].pore_band_fractions[1], 0.25);
+  EXPECT_EQ(back->run.days[2].band_error, 0.0625);
   ASSERT_EQ(back->run.snapshots.size(), 1u);
   EXPECT_EQ(back->run.snapshots[0].codes, (std::vector<std::uint8_t>{3, 4}));
   EXPECT_EQ(back->run.snapshots[0].plane, fgs::evaluate::SectionPlane::kYZ);
@@ -88,6 +92,9 @@ TEST(Checkpoint, OtherRunOrTruncatedFileIsIgnored) {
   for (std::size_t cut : {std::size_t(0), std::size_t(5), bytes.size() / 2, bytes.size() - 1})
     EXPECT_FALSE(fgs::evaluate::decode_checkpoint(bytes.substr(0, cut), "k1")) << cut;
   EXPECT_FALSE(fgs::evaluate::decode_checkpoint(bytes + "x", "k1"));
+  RegenerationState overdue = sample_state();
+  overdue.next_fe_day = overdue.stimulus_day;  // an update due on a day already solved: not this loop's
+  EXPECT_FALSE(fgs::evaluate::decode_checkpoint(fgs::evaluate::encode_checkpoint(overdue, "k1"), "k1"));
 }
 
 TEST(Checkpoint, StableHashIsFnv1a) {
@@ -108,6 +115,7 @@ TEST(Checkpoint, DISABLED_WriteFuzzSeeds) {
   early.stimulus.clear();
   early.previous_stimulus.clear();
   early.stimulus_day = early.previous_stimulus_day = 0;
+  early.next_fe_day = 6;
   early.have_last = false;
   early.run.snapshots.clear();
   const std::pair<const char*, const RegenerationState*> seeds[] = {

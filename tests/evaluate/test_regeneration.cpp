@@ -227,6 +227,76 @@ TEST(Regeneration, ExtrapolatedStimulusNeedsTwoUpdatesAndSurvivesAResume) {
   EXPECT_EQ(resumed.evaluation.ingrowth_percent, whole.evaluation.ingrowth_percent);
 }
 
+TEST(Regeneration, BandErrorIsThePoreSiteShareInAnotherStimulusBand) {
+  // Bands (Table 3): mature bone up to 0.53, immature bone up to 1. Element 1 crosses 0.53, element
+  // 2 moves inside its band, element 3 crosses but holds no pore sites.
+  const std::vector<float> predicted{0.4f, 0.5f, 2.0f, 0.2f};
+  const std::vector<float> actual{0.45f, 0.6f, 2.5f, 0.9f};
+  const std::vector<float> pore{1.0f, 0.5f, 0.5f, 0.0f};
+  EXPECT_DOUBLE_EQ(evaluate::band_error(predicted, actual, pore), 0.5 / 2.0);
+  EXPECT_EQ(evaluate::band_error(actual, actual, pore), 0.0);
+  EXPECT_EQ(evaluate::band_error(predicted, actual, std::vector<float>(4, 0.0f)), 0.0);
+}
+
+TEST(Regeneration, NextFeIntervalScalesByTheErrorsOrderWithinItsBounds) {
+  // Extrapolated (order 2): four times the tolerance halves the interval; a quarter doubles it.
+  EXPECT_EQ(evaluate::next_fe_interval(4, 0.04, 0.01, 2, 9), 2);
+  EXPECT_EQ(evaluate::next_fe_interval(4, 0.0025, 0.01, 2, 9), 8);
+  EXPECT_EQ(evaluate::next_fe_interval(3, 0.0075, 0.01, 2, 9), 3);  // 3 * 1.155, floored
+  // Held (order 1): the interval follows the error linearly.
+  EXPECT_EQ(evaluate::next_fe_interval(6, 0.02, 0.01, 1, 9), 3);
+  // At most doubled, at least a day, at most max_days; no error: doubled.
+  EXPECT_EQ(evaluate::next_fe_interval(3, 1e-9, 0.01, 2, 9), 6);
+  EXPECT_EQ(evaluate::next_fe_interval(3, 0.0, 0.01, 2, 5), 5);
+  EXPECT_EQ(evaluate::next_fe_interval(2, 0.9, 0.001, 2, 9), 1);
+}
+
+// The adaptive interval on the tiny run: the updates fall where next_fe_interval puts them from the
+// band errors the run records, and a checkpoint between two updates carries the next update's day.
+// The tiny run's bands do not move before day 10 (error 0: the interval grows to max_days); a
+// tolerance below its first non-zero error then shrinks the interval to a day.
+TEST(Regeneration, AdaptiveFeIntervalFollowsTheRecordedBandErrorsAndSurvivesAResume) {
+  const auto& c = tiny_case();
+  ASSERT_TRUE(c.feasible);
+  constexpr double kTolerance = 1e-4;
+  auto options = tiny_options(3);
+  options.fidelity.horizon_days = 13;
+  options.fidelity.first_fe_update_day = 2;
+  options.fidelity.fe_update_every_days = 2;
+  options.fidelity.fe_update_tolerance = kTolerance;
+  options.fidelity.fe_update_max_days = 4;
+  std::vector<evaluate::RegenerationState> saved;
+  evaluate::CheckpointHooks save;
+  save.every_days = 9;
+  save.save = [&](const evaluate::RegenerationState& s) { saved.push_back(s); };
+  const auto run = evaluate::run_regeneration(c, options, {}, save);
+  int next = 2, last = 0, updates = 0;
+  bool shrank = false;
+  for (const auto& d : run.days) {
+    ASSERT_EQ(d.fe_update, d.day == next) << "day " << d.day;
+    if (!d.fe_update) continue;
+    // Extrapolated (order 2) once two updates lie behind; the first interval is the fixed one.
+    const int interval = updates == 0 ? 2 : evaluate::next_fe_interval(d.day - last, d.band_error, kTolerance,
+                                                                       updates >= 2 ? 2 : 1, 4);
+    shrank = shrank || (d.band_error > 0 && interval < d.day - last);
+    next = d.day + interval;
+    last = d.day;
+    ++updates;
+  }
+  EXPECT_TRUE(shrank);
+  ASSERT_EQ(saved.size(), 1u);  // day 9, between the updates of days 8 and 12
+  EXPECT_EQ(saved[0].next_fe_day, 12);
+  evaluate::CheckpointHooks resume;
+  resume.resume = &saved[0];
+  const auto resumed = evaluate::run_regeneration(c, options, {}, resume);
+  ASSERT_EQ(resumed.days.size(), run.days.size());
+  for (std::size_t d = 0; d < run.days.size(); ++d) {
+    EXPECT_EQ(resumed.days[d].fe_update, run.days[d].fe_update) << d;
+    EXPECT_EQ(resumed.days[d].cells, run.days[d].cells) << d;
+  }
+  EXPECT_EQ(resumed.evaluation.ingrowth_percent, run.evaluation.ingrowth_percent);
+}
+
 TEST(Regeneration, TissuePropertiesUpdatedByElementEqualAFullAverage) {
   const auto& c = tiny_case();
   ASSERT_TRUE(c.feasible);
