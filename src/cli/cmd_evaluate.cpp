@@ -53,6 +53,7 @@ struct EvaluateOptions {
   std::string between_updates = evaluate::to_string(evaluate::Fidelity{}.between_updates);
   int ramp_steps = evaluate::RegenerationOptions{}.ramp_steps;
   std::string ramp_scheme = fem::to_string(evaluate::RegenerationOptions{}.poro.time_scheme);
+  double minres_tolerance = evaluate::RegenerationOptions{}.poro.relative_tolerance;
   std::vector<int> snapshot_days{30, 60, 90, 120, 150};
   std::string strain = "tensor";
   std::string velocity = "darcy";
@@ -178,6 +179,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                                     ? evaluate::StimulusBetweenUpdates::kExtrapolate
                                     : evaluate::StimulusBetweenUpdates::kHold;
   ro.ramp_steps = opt.ramp_steps;
+  ro.poro.relative_tolerance = opt.minres_tolerance;
   ro.poro.time_scheme = opt.ramp_scheme == fem::to_string(fem::PoroTimeScheme::kBdf2) ? fem::PoroTimeScheme::kBdf2
                                                                                     : fem::PoroTimeScheme::kBackwardEuler;
   ro.elastic.threads = common.threads;
@@ -195,7 +197,8 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                                 {"first_fe_update_day", "--first-fe-day"},
                                 {"fe_update_tolerance", "--fe-tolerance"},
                                 {"fe_update_max_days", "--fe-max-days"},
-                                {"ramp_steps", "--ramp-steps"}});
+                                {"ramp_steps", "--ramp-steps"},
+                                {"poro.relative_tolerance", "--minres-tolerance"}});
   const evaluate::InputFiles files{common.input, opt.defect, ""};
   evaluate::check_design_fits_defect(design, spec, files);
   evaluate::check_memory(evaluate::estimate_evaluation(design, spec, ro.fidelity, opt.checkpoint_every > 0,
@@ -220,7 +223,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
   const std::filesystem::path checkpoint_dir = common.run_dir().string() + ".checkpoint";
   std::ostringstream key_text;
   key_text << evaluate::kModelVersion << '|' << io::design_to_toml(design) << io::defect_to_json(spec).dump() << opt.element_mm << '|'
-           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.fe_tolerance << '|' << opt.fe_max_days << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.between_updates << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
+           << opt.fe_every_days << '|' << opt.first_fe_day << '|' << opt.fe_tolerance << '|' << opt.fe_max_days << '|' << opt.ramp_steps << '|' << opt.ramp_scheme << '|' << opt.minres_tolerance << '|' << opt.between_updates << '|' << opt.stimulus << '|' << opt.strain << '|' << opt.velocity << '|';
   for (int d : ro.snapshot_days) key_text << d << ',';
   std::vector<evaluate::RegenerationRun> runs;
   std::vector<std::pair<int, std::string>> lattice_vti;  // (day, .vti bytes) of the first replicate
@@ -393,6 +396,7 @@ int run_evaluate(const CommonOptions& common, const EvaluateOptions& opt) {
                                   {"fe_every_days", opt.fe_every_days}, {"first_fe_day", opt.first_fe_day},
                                   {"fe_tolerance", opt.fe_tolerance}, {"fe_max_days", opt.fe_max_days},
                                   {"ramp_steps", opt.ramp_steps}, {"ramp_scheme", opt.ramp_scheme},
+                                  {"minres_tolerance", opt.minres_tolerance},
                                   {"stimulus_between_updates", opt.between_updates},
                                   {"seed", common.seed}, {"threads", common.threads}});
   if (const std::string e = io::write_report_or_error(run.staging_dir()); !e.empty())
@@ -432,6 +436,9 @@ const bool registered = register_command(
        app.add_option("--ramp-scheme", opt->ramp_scheme, "time scheme of the ramp steps: euler (backward, first order) or bdf2 (second order)")
            ->check(one_of("--ramp-scheme", {fem::to_string(fem::PoroTimeScheme::kBackwardEuler),
                                              fem::to_string(fem::PoroTimeScheme::kBdf2)}))->capture_default_str();
+       app.add_option("--minres-tolerance", opt->minres_tolerance,
+                      "relative tolerance of the poroelastic MINRES solves (day-150 values resolve to ~0.5 points at the default, ~0.1 at 1e-5)")
+           ->check(finite_number("--minres-tolerance"))->capture_default_str();
        opt->snapshot_option = app.add_option("--snapshot-days", opt->snapshot_days, "days of the tissue maps")
                                ->delimiter(',')->check(integer_in("--snapshot-days", 0, evaluate::Fidelity::kMaxHorizonDays))->capture_default_str();
        app.add_option("--strain", opt->strain, "octahedral shear strain definition")

@@ -324,6 +324,7 @@ std::vector<BadCase> cases() {
        {"'--between-updates' = linear", "hold, extrapolate"}},
       {"FlagFeToleranceOne", {}, {}, {}, kEval + " --fe-tolerance 1", {"'--fe-tolerance' = 1", "must be in [0, 1)"}},
       {"FlagFeToleranceNan", {}, {}, {}, kEval + " --fe-tolerance nan", {"'--fe-tolerance' = nan", "must be a finite number"}},
+      {"FlagMinresToleranceOne", {}, {}, {}, kEval + " --minres-tolerance 1", {"'--minres-tolerance' = 1", "must be in (0, 1)"}},
       {"FlagCheckpointNegative", {}, {}, {}, "evaluate {design} --checkpoint-every -1", {"'--checkpoint-every' = -1"}},
       {"FlagSnapshotAfterHorizon", {}, {}, {}, kEval + " --snapshot-days 3,200", {"'--snapshot-days' = 200", "<= --days (6)"}},
       {"FlagSnapshotNegative", {}, {}, {}, kEval + " --snapshot-days -1", {"'--snapshot-days' = -1"}},
