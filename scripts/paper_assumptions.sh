@@ -32,14 +32,16 @@
 #          the six designs; writes between_updates_ingrowth.csv (~60 minutes, the every-day runs 30
 #          of them).
 #   adaptive the adaptive FE interval (--fe-tolerance 0.02 and 0.01, at most 9 days, extrapolated)
-#          to day 150 on the six designs; writes adaptive_fe_interval_ingrowth.csv with each run's
-#          FE solves, to hold against between_updates_ingrowth.csv (~25 minutes).
+#          to day 150 on the six designs, to hold against between_updates_ingrowth.csv; then at
+#          MINRES tolerance 1e-5 (day 150 resolved to ~0.1 points): the default and T = 0.01 on the
+#          six designs, every 6 days and every day on axial Type 1 and radial uniform; writes
+#          adaptive_fe_interval_ingrowth.csv with each run's FE solves (~70 minutes).
 #
 #   scripts/paper_assumptions.sh [cells|fe|seeds|grading|tornado|tornado150|fine|horizon|ramp|between|adaptive|tables]...   # default: all; finished runs are skipped
 #
 # Binary: $FGS_BIN, else build/src/cli/fgscaffold. Runs go to $STUDY_DIR/assumptions (default
 # results/paper-runs, not committed); the seed-1 defaults are scripts/paper_panels.sh's runs. Each
-# run uses 2 threads; all steps take roughly 7.5-8.5 hours on 2 idle cores (tornado150 ~1.7 h, tornado
+# run uses 2 threads; all steps take roughly 8-9 hours on 2 idle cores (tornado150 ~1.7 h, tornado
 # ~1.1 h, fine ~1 h; the sum of the per-step estimates above).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -151,6 +153,18 @@ adaptive() {
         --fe-tolerance "$t" --fe-max-days 9
       dirs+=("$S/adaptive_${t}_d150/$d")
     done
+  done
+  local r=minres1e-5
+  for d in $SIX; do
+    run "${r}_extrapolate_3_d150/$d" "$d" 150 "$DEFECT" --minres-tolerance 1e-5 --between-updates extrapolate --fe-every-days 3
+    run "${r}_adaptive_0.01_d150/$d" "$d" 150 "$DEFECT" --minres-tolerance 1e-5 --between-updates extrapolate \
+      --fe-every-days 3 --fe-tolerance 0.01 --fe-max-days 9
+    dirs+=("$S/${r}_extrapolate_3_d150/$d" "$S/${r}_adaptive_0.01_d150/$d")
+  done
+  for d in axial_type1 radial_uniform; do
+    run "${r}_extrapolate_6_d150/$d" "$d" 150 "$DEFECT" --minres-tolerance 1e-5 --between-updates extrapolate --fe-every-days 6
+    run "${r}_every_day_d150/$d" "$d" 150 "$DEFECT" --minres-tolerance 1e-5 --fe-every-days 1
+    dirs+=("$S/${r}_extrapolate_6_d150/$d" "$S/${r}_every_day_d150/$d")
   done
   python3 scripts/horizon_table.py ingrowth "${dirs[@]}" --digits 2 --solves \
     --csv results/paper/adaptive_fe_interval_ingrowth.csv

@@ -60,7 +60,10 @@ struct Fidelity {
   /// of the days before it: the fraction of pore sites whose stimulus band differs between the new S
   /// and the S the rule above gave the cells (evaluate::band_error). The next interval is the last
   /// one scaled to bring that error to this tolerance (evaluate::next_fe_interval), in
-  /// [1, fe_update_max_days]; the first interval is fe_update_every_days.
+  /// [1, fe_update_max_days]; the first interval is fe_update_every_days. At 0.01 (at most 9 days)
+  /// the six paper designs to day 150 take 25-49 updates instead of 49 and stay within 0.22 points
+  /// of the 3-day default at days 60 and 150 (MINRES tolerance 1e-5; results/paper/README.md,
+  /// "Fewer FE updates"). Off by default: axial Type 2 saves nothing.
   double fe_update_tolerance = 0.0;
   int fe_update_max_days = 9;    ///< longest adaptive interval [days]
   std::uint64_t seed = 1;        ///< ABM random seed
