@@ -354,9 +354,13 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
   int stimulus_day = 0, previous_stimulus_day = 0;
   int next_fe_day = fid.first_fe_update_day;
   std::vector<float> applied;   // what the cells act on today
+  // The between-updates rule extrapolates once two updates lie behind (kExtrapolate); else it holds.
+  auto extrapolating = [&] {
+    return fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !previous_stimulus.empty();
+  };
   // What the between-updates rule gives the cells on `day` from the updates so far.
   auto between = [&](int day) -> const std::vector<float>& {
-    if (fid.between_updates != StimulusBetweenUpdates::kExtrapolate || previous_stimulus.empty()) return stimulus;
+    if (!extrapolating()) return stimulus;
     extrapolate_stimulus(stimulus, previous_stimulus,
                          float(day - stimulus_day) / float(stimulus_day - previous_stimulus_day), applied);
     return applied;
@@ -466,10 +470,9 @@ RegenerationRun run_regeneration(const ScaffoldCase& c, const RegenerationOption
       for (double& b : bands) b = n > 0 ? b / n : 0;
       int interval = fid.fe_update_every_days;
       if (!stimulus.empty()) {
-        const bool extrapolated = fid.between_updates == StimulusBetweenUpdates::kExtrapolate && !previous_stimulus.empty();
         error = band_error(between(day), fresh, pore_fraction);
         if (fid.fe_update_tolerance > 0)
-          interval = next_fe_interval(day - stimulus_day, error, fid.fe_update_tolerance, extrapolated ? 2 : 1,
+          interval = next_fe_interval(day - stimulus_day, error, fid.fe_update_tolerance, extrapolating() ? 2 : 1,
                                       fid.fe_update_max_days);
       }
       next_fe_day = day + interval;
